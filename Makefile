@@ -1,0 +1,49 @@
+# The front door.  The README's two commands:
+#   make run    the main job (installs what is missing, builds, runs, reports)
+#   make test   the whole test suite (installs what is missing, builds, runs ctest)
+# Other targets: deps, configure, build, bench, clean, help.
+# Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
+#            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks).
+
+BUILD ?= build
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+NP ?= 2
+PYTHON ?=
+CMAKE_ARGS ?=
+
+export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
+export PYTHONDONTWRITEBYTECODE := 1
+
+# Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
+py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
+
+.PHONY: all run test deps configure build bench clean help
+
+all: build
+
+help:
+	@sed -n '1,8p' Makefile
+
+deps:
+	@scripts/ensure-deps
+
+configure: deps
+	@py="$(py)"; [ -n "$$py" ] || exit 1; \
+	if [ ! -f $(BUILD)/CMakeCache.txt ] || ! grep -qx "SOILBAG_PYTHON:FILEPATH=$$py" $(BUILD)/CMakeCache.txt; then \
+	  cmake -S . -B $(BUILD) -DSOILBAG_PYTHON="$$py" $(CMAKE_ARGS); \
+	fi
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
+
+run: build
+	@"$(py)" -m soilbag.main --build $(BUILD) --np $(NP)
+
+bench: build
+	@"$(py)" bench/run_benchmarks.py --build $(BUILD)
+
+clean:
+	rm -rf $(BUILD) runs

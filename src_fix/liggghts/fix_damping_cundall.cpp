@@ -1,0 +1,331 @@
+/* fix damping/cundall: local non-viscous damping (Cundall 1987) for LIGGGHTS 3.8.
+
+   F_d,k = -gamma |F_k| sign(v_k) on every translational DOF (gamma_l) and every
+   rotational DOF (gamma_a: torque against angular velocity).  The force it damps
+   is the total force present when this fix's post_force() runs, so it must come
+   after every fix that adds force; init() warns about any that does not.  */
+
+#include "fix_damping_cundall.h"
+
+#include <mpi.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <type_traits>
+
+#include "atom.h"
+#include "comm.h"
+#include "cundall_damping.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "input.h"
+#include "memory.h"
+#include "modify.h"
+#include "update.h"
+#include "variable.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using soilbag::core::cundall_alpha_valid;
+using soilbag::core::cundall_damp_dof;
+
+namespace {
+
+bool parse_double(const char *s, double &out) {
+  char *end = nullptr;
+  errno = 0;
+  out = std::strtod(s, &end);
+  return end != s && *end == '\0' && errno == 0;
+}
+
+bool parse_int(const char *s, long &out) {
+  char *end = nullptr;
+  errno = 0;
+  out = std::strtol(s, &end, 10);
+  return end != s && *end == '\0' && errno == 0;
+}
+
+// Post-force fixes that do not add force, so they may come after this fix.
+bool adds_no_force(const char *style) {
+  static const char *const passive[] = {"enforce2d", "store/force", "stress/region"};
+  for (const char *p : passive)
+    if (!std::strcmp(style, p)) return true;
+  return false;
+}
+
+}  // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), gamma_lin_(0.0), gamma_ang_(0.0), scale_var_index_(-1), nmax_(0),
+      atom_scale_(nullptr), track_energy_(true) {
+  dissipated_[0] = dissipated_[1] = pending_[0] = pending_[1] = 0.0;
+
+  if (narg < 5)
+    fail("expected 'fix ID group damping/cundall gamma_l gamma_a [scale type ratio | scale v_name] [energy yes|no]', got " +
+         std::to_string(narg - 3) + " argument(s) after the style name");
+
+  const char *names[2] = {"gamma_l", "gamma_a"};
+  double *targets[2] = {&gamma_lin_, &gamma_ang_};
+  for (int k = 0; k < 2; ++k) {
+    if (!parse_double(arg[3 + k], *targets[k]))
+      fail(std::string(names[k]) + " must be a number, got '" + arg[3 + k] + "'");
+    if (!cundall_alpha_valid(*targets[k]))
+      fail(std::string(names[k]) + " must be in [0,1), got " + arg[3 + k]);
+  }
+
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    fail("needs per-atom radius, mass, omega and torque (atom_style granular or sphere)");
+
+  type_scale_.assign(atom->ntypes + 1, 1.0);
+  bool by_type = false;
+  int iarg = 5;
+  while (iarg < narg) {
+    if (!std::strcmp(arg[iarg], "scale")) {
+      if (iarg + 1 >= narg) fail("keyword 'scale' needs 'type ratio' or 'v_name'");
+      if (!std::strncmp(arg[iarg + 1], "v_", 2)) {
+        if (by_type) fail("keyword 'scale' cannot mix 'type ratio' and 'v_name'");
+        if (!scale_var_.empty()) fail("keyword 'scale' with a variable may appear only once");
+        scale_var_ = arg[iarg + 1] + 2;
+        if (scale_var_.empty()) fail("keyword 'scale' got an empty variable name 'v_'");
+        iarg += 2;
+        continue;
+      }
+      if (!scale_var_.empty()) fail("keyword 'scale' cannot mix 'type ratio' and 'v_name'");
+      if (iarg + 2 >= narg) fail("keyword 'scale' needs 'type ratio' or 'v_name'");
+      long type = 0;
+      double ratio = 0.0;
+      if (!parse_int(arg[iarg + 1], type) || type < 1 || type > atom->ntypes)
+        fail("keyword 'scale': atom type must be an integer in 1.." + std::to_string(atom->ntypes) +
+             ", got '" + arg[iarg + 1] + "'");
+      if (!parse_double(arg[iarg + 2], ratio) || ratio < 0.0)
+        fail("keyword 'scale': ratio for type " + std::to_string(type) +
+             " must be a number >= 0, got '" + arg[iarg + 2] + "'");
+      if (!cundall_alpha_valid(gamma_lin_ * ratio) || !cundall_alpha_valid(gamma_ang_ * ratio))
+        fail("keyword 'scale': ratio " + std::string(arg[iarg + 2]) + " for type " + std::to_string(type) +
+             " makes a damping coefficient gamma*ratio >= 1");
+      type_scale_[type] = ratio;
+      by_type = true;
+      iarg += 3;
+    } else if (!std::strcmp(arg[iarg], "energy")) {
+      if (iarg + 1 >= narg) fail("keyword 'energy' needs 'yes' or 'no'");
+      if (!std::strcmp(arg[iarg + 1], "yes")) track_energy_ = true;
+      else if (!std::strcmp(arg[iarg + 1], "no")) track_energy_ = false;
+      else fail(std::string("keyword 'energy' needs 'yes' or 'no', got '") + arg[iarg + 1] + "'");
+      iarg += 2;
+    } else {
+      fail(std::string("unknown keyword '") + arg[iarg] + "'");
+    }
+  }
+
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = 3;
+  global_freq = 1;
+  extscalar = 1;
+  extvector = 1;
+  restart_global = 1;
+  dynamic_group_allow = 1;
+}
+
+FixDampingCundall::~FixDampingCundall() { memory->destroy(atom_scale_); }
+
+int FixDampingCundall::setmask() { return POST_FORCE; }
+
+void FixDampingCundall::fail(const std::string &msg) {
+  const std::string text = std::string("Fix damping/cundall ") + id + ": " + msg;
+  error->all(FLERR, text.c_str());
+  std::abort();  // not reached: error->all() exits
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDampingCundall::init() {
+  if (std::strncmp(update->integrate_style, "respa", 5) == 0)
+    fail("run_style respa is not supported");
+  if (!scale_var_.empty()) {
+    scale_var_index_ = input->variable->find(const_cast<char *>(scale_var_.c_str()));
+    if (scale_var_index_ < 0)
+      fail("variable '" + scale_var_ + "' for keyword 'scale' does not exist");
+    if (!input->variable->atomstyle(scale_var_index_))
+      fail("variable '" + scale_var_ + "' for keyword 'scale' is not an atom-style variable");
+  }
+  check_fix_order();
+  // the damping loop divides by m r^2: point particles have no rotational inertia
+  int bad = 0;
+  for (int i = 0; i < atom->nlocal; ++i)
+    if ((atom->mask[i] & groupbit) && !(atom->radius[i] > 0.0 && atom->rmass[i] > 0.0)) bad = 1;
+  int any = 0;
+  MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) fail("every particle of the group needs radius > 0 and mass > 0");
+}
+
+// The damping force is a fraction of the force present when post_force() runs:
+// a force added by a later fix is not damped, and the energy bookkeeping misses
+// it.  Warn (on rank 0, once per run) for every later fix that may add force.
+void FixDampingCundall::check_fix_order() {
+  const int me_index = modify->find_fix(id);
+  std::string later;
+  for (int j = me_index + 1; j < modify->nfix; ++j) {
+    if (!(modify->fmask[j] & POST_FORCE)) continue;
+    if (adds_no_force(modify->fix[j]->style)) continue;
+    later += std::string(later.empty() ? "" : ", ") + modify->fix[j]->id + " (" + modify->fix[j]->style + ")";
+  }
+  if (!later.empty() && comm->me == 0) {
+    const std::string text = std::string("Fix damping/cundall ") + id + ": fix(es) " + later +
+                             " come after it and may add force that is not damped; define fix "
+                             "damping/cundall after all force-producing fixes";
+    error->warning(FLERR, text.c_str());
+  }
+}
+
+// setup() damps the forces the first half kick of a run will use; its
+// velocities are synchronous, so no half kick ends here.  What the previous
+// run's last step expected for that half kick is replaced by this estimate.
+void FixDampingCundall::setup(int) { damp(true); }
+
+void FixDampingCundall::post_force(int) { damp(false); }
+
+// Damps every DOF of the group.  Books the energy removed in the half kick that
+// ends this step, plus what the previous step's force removed in the half kick
+// that started it, so f_ID at the end of a step covers exactly [0, t_n].
+void FixDampingCundall::damp(bool in_setup) {
+  const int nlocal = atom->nlocal;
+  if (nlocal == 0) {
+    if (!in_setup) {
+      dissipated_[0] += pending_[0];
+      dissipated_[1] += pending_[1];
+    }
+    pending_[0] = pending_[1] = 0.0;
+    return;
+  }
+  // The engine allocates per-atom 2D arrays as one contiguous block (Memory::create
+  // and grow); flat indexing lets the loop run without a pointer load per row.
+  double *f = atom->f[0], *torque = atom->torque[0];
+  const double *v = atom->v[0], *omega = atom->omega[0];
+  if (atom->f[nlocal - 1] != f + 3 * (nlocal - 1) || atom->torque[nlocal - 1] != torque + 3 * (nlocal - 1) ||
+      atom->v[nlocal - 1] != v + 3 * (nlocal - 1) || atom->omega[nlocal - 1] != omega + 3 * (nlocal - 1))
+    error->one(FLERR, "Fix damping/cundall: per-atom arrays are not contiguous (engine layout changed)");
+  const double *rmass = atom->rmass, *radius = atom->radius;
+  const int *mask = atom->mask, *type = atom->type;
+  const double dt = update->dt;
+  const double dtf = 0.5 * dt * force->ftm2v;
+  // Moment of inertia prefactor as in LIGGGHTS' fix nve/sphere: disk in 2D, sphere in 3D.
+  const bool two_d = domain->dimension == 2;
+
+  const double *scale = type_scale_.data();
+  bool per_atom = false;
+  if (scale_var_index_ >= 0) {
+    if (atom->nmax > nmax_) {
+      nmax_ = atom->nmax;
+      memory->destroy(atom_scale_);
+      memory->create(atom_scale_, nmax_, "damping/cundall:scale");
+    }
+    input->variable->compute_atom(scale_var_index_, igroup, atom_scale_, 1, 0);
+    for (int i = 0; i < nlocal; ++i)
+      if ((mask[i] & groupbit) &&
+          (!cundall_alpha_valid(gamma_lin_ * atom_scale_[i]) || !cundall_alpha_valid(gamma_ang_ * atom_scale_[i]))) {
+        const std::string text = std::string("Fix damping/cundall ") + id + ": scale variable '" + scale_var_ +
+                                 "' gives " + std::to_string(atom_scale_[i]) + " for atom ID " +
+                                 std::to_string(atom->tag[i]) + ", so a damping coefficient gamma*scale leaves [0,1)";
+        error->one(FLERR, text.c_str());
+      }
+    scale = atom_scale_;
+    per_atom = true;
+  }
+
+  soilbag::core::DampingSums trans, rot;
+  // One loop body, instantiated per dimension and per kind of scale factor so
+  // the hot loop carries no invariant branches.
+  auto sweep = [&](auto dim_tag, auto per_atom_tag, auto energy_tag) {
+    constexpr bool kTwoD = decltype(dim_tag)::value;
+    constexpr bool kPerAtom = decltype(per_atom_tag)::value;
+    constexpr bool kEnergy = decltype(energy_tag)::value;
+    const double inv_inertia = kTwoD ? 2.0 : 2.5;  // 1/0.5 (disk), 1/0.4 (sphere)
+    for (int i = 0; i < nlocal; ++i) {
+      if (!(mask[i] & groupbit)) continue;
+      const double sc = scale[kPerAtom ? i : type[i]];
+      const double gl = gamma_lin_ * sc, ga = gamma_ang_ * sc;
+      double *fi = f + 3 * i, *ti = torque + 3 * i;
+      const double *vi = v + 3 * i, *wi = omega + 3 * i;
+      if (!kEnergy) {
+        for (int k = 0; k < (kTwoD ? 2 : 3); ++k) cundall_damp_dof(fi[k], vi[k], gl);
+        for (int k = kTwoD ? 2 : 0; k < 3; ++k) cundall_damp_dof(ti[k], wi[k], ga);
+        continue;
+      }
+      // one division: dt/(2m) and dt/(2I) with I = inertia m r^2 (radius > 0: init())
+      const double r2 = radius[i] * radius[i];
+      const double q = dtf / (rmass[i] * r2);
+      const double hm = q * r2, hi = q * inv_inertia;
+      if (kTwoD) {
+        cundall_damp_dof(fi[0], vi[0], gl, hm, trans);
+        cundall_damp_dof(fi[1], vi[1], gl, hm, trans);
+        cundall_damp_dof(ti[2], wi[2], ga, hi, rot);
+      } else {
+        for (int k = 0; k < 3; ++k) {
+          cundall_damp_dof(fi[k], vi[k], gl, hm, trans);
+          cundall_damp_dof(ti[k], wi[k], ga, hi, rot);
+        }
+      }
+    }
+  };
+  using Yes = std::true_type;
+  using No = std::false_type;
+  if (!track_energy_) {
+    if (two_d) per_atom ? sweep(Yes{}, Yes{}, No{}) : sweep(Yes{}, No{}, No{});
+    else per_atom ? sweep(No{}, Yes{}, No{}) : sweep(No{}, No{}, No{});
+    return;
+  }
+  if (two_d) per_atom ? sweep(Yes{}, Yes{}, Yes{}) : sweep(Yes{}, No{}, Yes{});
+  else per_atom ? sweep(No{}, Yes{}, Yes{}) : sweep(No{}, No{}, Yes{});
+
+  const soilbag::core::DampedWork wt = soilbag::core::damped_work(trans, dt, in_setup);
+  const soilbag::core::DampedWork wr = soilbag::core::damped_work(rot, dt, in_setup);
+  if (!in_setup) {
+    dissipated_[0] += pending_[0] + wt.now;
+    dissipated_[1] += pending_[1] + wr.now;
+  }
+  pending_[0] = wt.next;
+  pending_[1] = wr.next;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixDampingCundall::compute_scalar() {
+  if (!track_energy_) fail("the dissipated energy is not tracked ('energy no'); remove 'energy no' to read f_" + std::string(id));
+  double local = dissipated_[0] + dissipated_[1], total = 0.0;
+  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+  return total;
+}
+
+double FixDampingCundall::compute_vector(int n) {
+  if (!track_energy_) fail("the dissipated energy is not tracked ('energy no'); remove 'energy no' to read f_" + std::string(id));
+  double total[2] = {0.0, 0.0};
+  MPI_Allreduce(dissipated_, total, 2, MPI_DOUBLE, MPI_SUM, world);
+  if (n == 0) return total[0] + total[1];
+  return total[n - 1];
+}
+
+// Restart: the dissipated energy so far, so an energy balance continues across
+// a restart.  Rank 0 carries the restored total; the others restart from zero.
+// The pending half kick is not stored: the next run's setup recomputes it.
+void FixDampingCundall::write_restart(FILE *fp) {
+  double total[2] = {0.0, 0.0};  // translation, rotation
+  MPI_Allreduce(dissipated_, total, 2, MPI_DOUBLE, MPI_SUM, world);
+  if (comm->me == 0) {
+    const int size = 2 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(total, sizeof(double), 2, fp);
+  }
+}
+
+void FixDampingCundall::restart(char *buf) {
+  const double *list = reinterpret_cast<const double *>(buf);
+  dissipated_[0] = comm->me == 0 ? list[0] : 0.0;
+  dissipated_[1] = comm->me == 0 ? list[1] : 0.0;
+}
+
+double FixDampingCundall::memory_usage() { return static_cast<double>(nmax_) * sizeof(double); }

@@ -1,0 +1,60 @@
+"""Readers against small fixture files stored beside this test (a real LIGGGHTS
+log with two runs and a warning inside, a dump, a fix print table)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from soilbag.readers import read_dump, read_table, read_thermo, split_unit, thermo_table
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_thermo_blocks_one_per_run():
+    blocks = read_thermo(DATA / "log.two_runs")
+    assert len(blocks) == 2
+    assert list(blocks[0]) == ["Step", "Atoms", "ke", "damp"]
+    assert blocks[0]["Step"].tolist() == [0, 100, 200, 300, 400]
+    assert blocks[1]["Step"].tolist() == [400, 500, 600]
+    assert np.all(blocks[0]["Atoms"] == 2)
+    assert blocks[0]["ke"][0] == 0.0  # both disks start at rest
+
+
+def test_thermo_table_joins_runs_without_repeating_the_seam():
+    t = thermo_table(DATA / "log.two_runs")
+    assert t["Step"].tolist() == [0, 100, 200, 300, 400, 500, 600]
+    assert np.all(np.diff(t["damp"]) >= 0)  # dissipated energy never decreases
+
+
+def test_thermo_from_screen_text():
+    text = (DATA / "log.two_runs").read_text()
+    assert len(read_thermo(text)) == 2
+
+
+def test_dump_frames():
+    frames = read_dump(DATA / "dump.two_disks")
+    assert [f.step for f in frames] == [0, 200, 400, 600]
+    f0 = frames[0]
+    assert f0["id"].tolist() == [1, 2]
+    assert f0["x"].tolist() == [0.5, 0.56]
+    assert f0.box.shape == (3, 2)
+    # the two disks start overlapping and push apart; reverse order sorts back
+    last = frames[-1]
+    assert abs(last["x"][1] - last["x"][0]) > 0.1
+    flipped = type(last)(last.step, last.box, {k: v[::-1] for k, v in last.columns.items()})
+    assert flipped.sorted_by("id")["id"].tolist() == [1, 2]
+
+
+def test_table_with_units_in_header():
+    t = read_table(DATA / "table.txt")
+    assert list(t) == ["t[s]", "x[m]", "E_kin[J]"]
+    assert t["E_kin[J]"][1] == pytest.approx(1.5e-3)
+    assert split_unit("E_kin[J]") == ("E_kin", "J")
+    assert split_unit("cycle") == ("cycle", "")
+
+
+def test_table_without_header_is_an_error(tmp_path):
+    p = tmp_path / "bad.txt"
+    p.write_text("1 2 3\n")
+    with pytest.raises(ValueError, match="header"):
+        read_table(p)
