@@ -9,8 +9,6 @@
 
 #include <mpi.h>
 
-#include <cerrno>
-#include <cstdlib>
 #include <cstring>
 #include <type_traits>
 
@@ -24,6 +22,7 @@
 #include "memory.h"
 #include "modify.h"
 #include "update.h"
+#include "style_args.h"
 #include "variable.h"
 
 using namespace LAMMPS_NS;
@@ -32,20 +31,6 @@ using soilbag::core::cundall_alpha_valid;
 using soilbag::core::cundall_damp_dof;
 
 namespace {
-
-bool parse_double(const char *s, double &out) {
-  char *end = nullptr;
-  errno = 0;
-  out = std::strtod(s, &end);
-  return end != s && *end == '\0' && errno == 0;
-}
-
-bool parse_int(const char *s, long &out) {
-  char *end = nullptr;
-  errno = 0;
-  out = std::strtol(s, &end, 10);
-  return end != s && *end == '\0' && errno == 0;
-}
 
 // Post-force fixes that do not add force, so they may come after this fix.
 bool adds_no_force(const char *style) {
@@ -70,9 +55,9 @@ FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
 
   const char *names[2] = {"gamma_l", "gamma_a"};
   double *targets[2] = {&gamma_lin_, &gamma_ang_};
+  const soilbag::StyleArgs args(lmp, "Fix", "damping/cundall", id);
   for (int k = 0; k < 2; ++k) {
-    if (!parse_double(arg[3 + k], *targets[k]))
-      fail(std::string(names[k]) + " must be a number, got '" + arg[3 + k] + "'");
+    *targets[k] = args.number(arg[3 + k], names[k]);
     if (!cundall_alpha_valid(*targets[k]))
       fail(std::string(names[k]) + " must be in [0,1), got " + arg[3 + k]);
   }
@@ -98,10 +83,10 @@ FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
       if (iarg + 2 >= narg) fail("keyword 'scale' needs 'type ratio' or 'v_name'");
       long type = 0;
       double ratio = 0.0;
-      if (!parse_int(arg[iarg + 1], type) || type < 1 || type > atom->ntypes)
+      if (!soilbag::parse_long(arg[iarg + 1], type) || type < 1 || type > atom->ntypes)
         fail("keyword 'scale': atom type must be an integer in 1.." + std::to_string(atom->ntypes) +
              ", got '" + arg[iarg + 1] + "'");
-      if (!parse_double(arg[iarg + 2], ratio) || ratio < 0.0)
+      if (!soilbag::parse_double(arg[iarg + 2], ratio) || ratio < 0.0)
         fail("keyword 'scale': ratio for type " + std::to_string(type) +
              " must be a number >= 0, got '" + arg[iarg + 2] + "'");
       if (!cundall_alpha_valid(gamma_lin_ * ratio) || !cundall_alpha_valid(gamma_ang_ * ratio))
@@ -136,9 +121,7 @@ FixDampingCundall::~FixDampingCundall() { memory->destroy(atom_scale_); }
 int FixDampingCundall::setmask() { return POST_FORCE; }
 
 void FixDampingCundall::fail(const std::string &msg) {
-  const std::string text = std::string("Fix damping/cundall ") + id + ": " + msg;
-  error->all(FLERR, text.c_str());
-  std::abort();  // not reached: error->all() exits
+  soilbag::StyleArgs(lmp, "Fix", "damping/cundall", id).fail(msg);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -228,10 +211,10 @@ void FixDampingCundall::damp(bool in_setup) {
     for (int i = 0; i < nlocal; ++i)
       if ((mask[i] & groupbit) &&
           (!cundall_alpha_valid(gamma_lin_ * atom_scale_[i]) || !cundall_alpha_valid(gamma_ang_ * atom_scale_[i]))) {
-        const std::string text = std::string("Fix damping/cundall ") + id + ": scale variable '" + scale_var_ +
-                                 "' gives " + std::to_string(atom_scale_[i]) + " for atom ID " +
-                                 std::to_string(atom->tag[i]) + ", so a damping coefficient gamma*scale leaves [0,1)";
-        error->one(FLERR, text.c_str());
+        soilbag::StyleArgs(lmp, "Fix", "damping/cundall", id)
+            .fail_one("scale variable '" + scale_var_ + "' gives " + std::to_string(atom_scale_[i]) +
+                      " for atom ID " + std::to_string(atom->tag[i]) +
+                      ", so a damping coefficient gamma*scale leaves [0,1)");
       }
     scale = atom_scale_;
     per_atom = true;
