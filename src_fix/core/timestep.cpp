@@ -11,6 +11,11 @@ void DofRow::add_spring(double k, double other) {
   if (std::isfinite(other)) sum += k / std::sqrt(mass * other);
 }
 
+void DofRow::add_block(double norm, double other) {
+  if (!(norm > 0.0) || !std::isfinite(other)) return;
+  sum += norm / std::sqrt(mass * other);
+}
+
 double verlet_limit(double omega2, double beta) {
   if (!(omega2 > 0.0)) return std::numeric_limits<double>::infinity();
   const double b = beta > 0.0 ? beta : 0.0;

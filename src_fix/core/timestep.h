@@ -13,6 +13,12 @@
 // omega_max, so the time step it gives is always safe; for one spring to a
 // fixed support it is exact, for two equal masses it is exact, for a long
 // uniform chain it is exact (2 sqrt(k/m)).
+// Springs that couple several DOFs of one body (a bond's shear spring acts at
+// the bond centre, so it couples translation and rotation) use the block form
+// (Feingold-Varga): with one mass per block of DOFs,
+//     omega_max^2 <= max_i  sum_j |K_ij| / sqrt(m_i m_j)
+// with |K_ij| the spectral norm of the stiffness block between blocks i and j
+// (the diagonal block included, j = i); DofRow::add_block adds one such term.
 #ifndef SOILBAG_CORE_TIMESTEP_H
 #define SOILBAG_CORE_TIMESTEP_H
 
@@ -32,6 +38,9 @@ struct DofRow {
   explicit DofRow(double m) : mass(m) {}
   /// A spring of stiffness k to a DOF of mass `other` (kInfiniteMass: a fixed support).
   void add_spring(double k, double other);
+  /// One block of this DOF's row of the stiffness matrix, by its norm |K_ij|,
+  /// coupling to a DOF of mass `other` (this DOF's own mass for the diagonal block).
+  void add_block(double norm, double other);
   /// Upper bound on omega^2 of every mode this DOF takes part in.
   double omega2_bound() const { return sum; }
 };
