@@ -1,0 +1,110 @@
+"""Particles for bag decks: the paper's bag outline and LIGGGHTS data files.
+
+The bag of the paper (physics.md section 1, Eqs. 8-9) is a stadium: two
+semicircles of radius r0 joined by straight sides of length l0, perimeter
+L0 = 2 pi r0 + 2 l0.  Its particles sit on that outline at equal arc-length
+spacing.  LIGGGHTS' ``fix insert`` refuses 2D, so decks read their particles
+from data files written here (``write_data``), which also avoids the 2D
+pitfalls of ``write_data``/``read_data`` (see docs/fix_bag_chain.md).
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Iterable, Sequence
+
+import numpy as np
+
+
+def stadium(n: int, r0: float = 0.05, l0: float = 0.30, centre: Sequence[float] = (0.0, 0.0)) -> np.ndarray:
+    """n points (n x 2) evenly spaced in arc length on the stadium outline,
+    counterclockwise, the first at the left end of the bottom straight side."""
+    perimeter = 2 * math.pi * r0 + 2 * l0
+    pts = []
+    for k in range(n):
+        s = perimeter * k / n
+        if s < l0:
+            x, y = -0.5 * l0 + s, -r0
+        elif (s := s - l0) < math.pi * r0:
+            x, y = 0.5 * l0 + r0 * math.sin(s / r0), -r0 * math.cos(s / r0)
+        elif (s := s - math.pi * r0) < l0:
+            x, y = 0.5 * l0 - s, r0
+        else:
+            s -= l0
+            x, y = -0.5 * l0 - r0 * math.sin(s / r0), r0 * math.cos(s / r0)
+        pts.append((x + centre[0], y + centre[1]))
+    return np.array(pts)
+
+
+def inside_stadium(p: np.ndarray, r0: float, l0: float, margin: float = 0.0) -> np.ndarray:
+    """Whether points (m x 2, centred stadium) lie inside the outline shrunk by `margin`."""
+    x = np.clip(np.abs(p[:, 0]), None, 0.5 * l0)
+    dist = np.hypot(np.abs(p[:, 0]) - x, p[:, 1])
+    return dist <= r0 - margin
+
+
+def hex_fill(r0: float, l0: float, spacing: float, margin: float) -> np.ndarray:
+    """Centres of a hexagonal lattice (spacing) inside the stadium shrunk by margin."""
+    rows = np.arange(-r0, r0 + 1e-12, spacing * math.sqrt(3) / 2)
+    pts = []
+    for j, y in enumerate(rows):
+        xs = np.arange(-0.5 * l0 - r0, 0.5 * l0 + r0 + 1e-12, spacing) + (0.5 * spacing if j % 2 else 0.0)
+        pts.extend((x, y) for x in xs)
+    p = np.array(pts)
+    return p[inside_stadium(p, r0, l0, margin)]
+
+
+def write_data(path: str | os.PathLike, x: np.ndarray, diameter: float | Sequence[float],
+               density: float | Sequence[float], box: Sequence[Sequence[float]],
+               types: Iterable[int] | None = None, velocities: np.ndarray | None = None,
+               omegas: np.ndarray | None = None, bonds: Sequence[tuple[int, int]] | None = None,
+               ntypes: int | None = None, title: str = "soilbag particles") -> None:
+    """A LIGGGHTS data file for ``atom_style granular`` (no bonds) or
+    ``atom_style hybrid granular molecular`` (with ``bonds``: pairs of 1-based
+    atom IDs, all of bond type 1).  ``x``: m x 2 or m x 3 positions (z = 0 in
+    2D); ``box``: ((xlo, xhi), (ylo, yhi), (zlo, zhi)); ``velocities``: m x 2/3;
+    ``omegas``: m (about z) or m x 3.  Atom IDs are 1..m in the order given.
+    In 2D, ``read_data`` gives granular atoms the disk mass pi r^2 rho, but
+    hybrid granular molecular atoms the sphere mass: re-set it in such decks
+    with ``set group all density ...`` after ``read_data``."""
+    x = np.asarray(x, dtype=float)
+    m = len(x)
+    pos = np.zeros((m, 3))
+    pos[:, : x.shape[1]] = x
+    diam = np.broadcast_to(np.asarray(diameter, dtype=float), (m,))
+    dens = np.broadcast_to(np.asarray(density, dtype=float), (m,))
+    typ = np.ones(m, dtype=int) if types is None else np.asarray(list(types), dtype=int)
+    nt = ntypes or int(typ.max())
+    vel = np.zeros((m, 3))
+    if velocities is not None:
+        v = np.asarray(velocities, dtype=float)
+        vel[:, : v.shape[1]] = v
+    om = np.zeros((m, 3))
+    if omegas is not None:
+        w = np.asarray(omegas, dtype=float)
+        if w.ndim == 1:
+            om[:, 2] = w
+        else:
+            om[:, :] = w
+    lines = [title, "", f"{m} atoms"]
+    if bonds is not None:
+        lines.append(f"{len(bonds)} bonds")
+    lines.append(f"{nt} atom types")
+    if bonds is not None:
+        lines.append("1 bond types")
+    lines += ["", f"{box[0][0]!r} {box[0][1]!r} xlo xhi", f"{box[1][0]!r} {box[1][1]!r} ylo yhi",
+              f"{box[2][0]!r} {box[2][1]!r} zlo zhi", "", "Atoms", ""]
+    for i in range(m):
+        p = " ".join(repr(float(c)) for c in pos[i])
+        if bonds is None:
+            lines.append(f"{i + 1} {typ[i]} {diam[i]!r} {dens[i]!r} {p}")
+        else:
+            lines.append(f"{i + 1} {typ[i]} {p} {diam[i]!r} {dens[i]!r} 1")
+    lines += ["", "Velocities", ""]
+    for i in range(m):
+        lines.append(f"{i + 1} " + " ".join(repr(float(c)) for c in (*vel[i], *om[i])))
+    if bonds is not None:
+        lines += ["", "Bonds", ""]
+        lines += [f"{k + 1} 1 {a} {b}" for k, (a, b) in enumerate(bonds)]
+    with open(path, "w") as f:
+        f.write("\n".join(lines) + "\n")

@@ -1,0 +1,924 @@
+/* fix bag/chain: chains of parallel-bonded particles for LIGGGHTS 3.8.
+
+   MPI design.  Each bond is computed by the rank that owns its atom of lower ID
+   (A), with B its partner (owned or ghost): the arithmetic is the same whichever
+   rank does it, so the result does not depend on the decomposition.  The bond's
+   state (shear force, moment, direction, broken flag) lives in per-atom slots of
+   A and migrates with it (grow/copy/pack_exchange/restart callbacks); the
+   reference lengths are global (every rank holds all, they never change).
+   Granular decks run with `newton off`, so the engine does not sum forces on
+   ghost atoms back to their owners: the force and torque on a ghost B go into a
+   private buffer that this fix's own reverse communication sends home, and only
+   on runs where some bond actually spans two ranks (decided at every reneighbour).
+   Bond forces are added in pre_force(), before the pair forces and before every
+   post_force fix, so fixes such as damping/cundall always see them.  */
+
+#include "fix_bag_chain.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "group.h"
+#include "memory.h"
+#include "neighbor.h"
+#include "style_args.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+namespace core = soilbag::core;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Moment-of-inertia prefactor of fix nve/sphere: disk in 2D, sphere in 3D.
+double inertia_factor(bool three_d) { return three_d ? 0.4 : 0.5; }
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// Entries of one block of the global vector (see the doc page).
+enum Entry {
+  kTMean, kTMin, kTMax, kLength, kLength0, kDeltaL, kWidth, kHeight, kArea, kXc, kYc, kBrokenCount, kSlackCount,
+  kEnergy
+};
+
+}  // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0),
+      three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0), cross_rank_(false),
+      rbuf_(nullptr), rbuf_nmax_(0), stats_valid_(false), dt_limit_(kInf), local_rows_max_(0) {
+  const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
+  if (narg < 6)
+    fail("expected 'fix ID group bag/chain kn ks chain ids|file ... [keyword value ...]', got " +
+         std::to_string(narg - 3) + " argument(s) after the style name");
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    fail("needs per-atom radius, mass, omega and torque (atom_style granular or sphere)");
+  if (!atom->tag_enable || atom->map_style == 0)
+    fail("needs atom IDs and an atom map: put 'atom_modify map array' before the box is created");
+
+  law_.kn = args.number(arg[3], "kn");
+  if (!(law_.kn > 0.0)) fail(std::string("kn must be > 0, got ") + arg[3]);
+  law_.ks = args.number(arg[4], "ks");
+  if (!(law_.ks >= 0.0)) fail(std::string("ks must be >= 0, got ") + arg[4]);
+
+  std::vector<std::vector<long>> chain_ids;
+  int iarg = 5;
+  auto yes_no = [&](const char *key) {
+    args.need(iarg, narg, 1, key, "'yes' or 'no'");
+    const char *v = arg[iarg + 1];
+    if (!std::strcmp(v, "yes")) return true;
+    if (!std::strcmp(v, "no")) return false;
+    fail(std::string("keyword '") + key + "' needs 'yes' or 'no', got '" + v + "'");
+  };
+  auto positive = [&](const char *key, const char *s) {
+    const double v = args.number(s, std::string("keyword '") + key + "'");
+    if (!(v > 0.0)) fail(std::string("keyword '") + key + "' must be > 0, got " + s);
+    return v;
+  };
+  while (iarg < narg) {
+    const char *key = arg[iarg];
+    if (!std::strcmp(key, "chain")) {
+      parse_chain(iarg, narg, arg, chain_ids);
+    } else if (!std::strcmp(key, "lambda")) {
+      args.need(iarg, narg, 1, key, "a value");
+      lambda_ = positive(key, arg[iarg + 1]);
+      iarg += 2;
+    } else if (!std::strcmp(key, "thickness")) {
+      args.need(iarg, narg, 1, key, "a value");
+      if (three_d_) fail("keyword 'thickness' applies only in 2D (dimension 2)");
+      thickness_ = positive(key, arg[iarg + 1]);
+      iarg += 2;
+    } else if (!std::strcmp(key, "tension_only")) {
+      law_.tension_only = yes_no(key);
+      iarg += 2;
+    } else if (!std::strcmp(key, "strength")) {
+      args.need(iarg, narg, 2, key, "'sigma_c tau_c'");
+      law_.sigma_c = positive("strength sigma_c", arg[iarg + 1]);
+      law_.tau_c = positive("strength tau_c", arg[iarg + 2]);
+      iarg += 3;
+    } else if (!std::strcmp(key, "damping")) {
+      args.need(iarg, narg, 1, key, "a value");
+      law_.beta = args.number(arg[iarg + 1], "keyword 'damping'");
+      if (!(law_.beta >= 0.0)) fail(std::string("keyword 'damping' must be >= 0, got ") + arg[iarg + 1]);
+      iarg += 2;
+    } else if (!std::strcmp(key, "dtcheck")) {
+      args.need(iarg, narg, 1, key, "a fraction in (0,1] or 'off'");
+      const char *v = arg[iarg + 1];
+      if (!std::strcmp(v, "off")) {
+        dt_warn_ = 0.0;
+      } else {
+        double f = 0.0;
+        if (!soilbag::parse_double(v, f) || !(f > 0.0 && f <= 1.0))
+          fail(std::string("keyword 'dtcheck' needs a fraction in (0,1] or 'off', got '") + v + "'");
+        dt_warn_ = f;
+      }
+      iarg += 2;
+    } else if (!std::strcmp(key, "local")) {
+      args.need(iarg, narg, 1, key, "a number of steps");
+      const long n = args.integer(arg[iarg + 1], "keyword 'local'");
+      if (n < 0) fail(std::string("keyword 'local' must be >= 0, got ") + arg[iarg + 1]);
+      local_every_ = static_cast<int>(n);
+      iarg += 2;
+    } else {
+      fail(std::string("unknown keyword '") + key + "'");
+    }
+  }
+  if (chain_ids.empty()) fail("needs at least one 'chain ids first last closed|open' or 'chain file path closed|open'");
+
+  // topology: flat atom list, bonds in chain order
+  std::unordered_map<long, int> chain_of;
+  for (size_t c = 0; c < chain_ids.size(); ++c) {
+    Chain &ch = chains_[c];
+    ch.first_atom = static_cast<int>(atoms_.size());
+    ch.natoms = static_cast<int>(chain_ids[c].size());
+    ch.first_bond = static_cast<int>(bonds_.size());
+    ch.nbonds = ch.closed ? ch.natoms : ch.natoms - 1;
+    for (long tag : chain_ids[c]) {
+      if (tag > std::numeric_limits<int>::max()) fail("atom ID " + std::to_string(tag) + " is too large");
+      auto seen = chain_of.emplace(tag, static_cast<int>(c));
+      if (!seen.second)
+        fail("atom ID " + std::to_string(tag) + " is in chain " + std::to_string(seen.first->second + 1) +
+             " and chain " + std::to_string(c + 1) + "; a particle may belong to one chain only");
+      atoms_.push_back(static_cast<int>(tag));
+    }
+    for (int k = 0; k < ch.nbonds; ++k) {
+      Bond b;
+      b.pa = ch.first_atom + k;
+      b.pb = ch.first_atom + (k + 1) % ch.natoms;
+      b.lo = std::min(atoms_[b.pa], atoms_[b.pb]);
+      b.hi = std::max(atoms_[b.pa], atoms_[b.pb]);
+      b.lo_first = atoms_[b.pa] == b.lo;
+      b.chain = static_cast<int>(c);
+      bonds_.push_back(b);
+    }
+  }
+
+  // every chain atom must exist once and be in the group; reference lengths
+  const std::vector<double> g = gather_atoms();
+  for (size_t c = 0; c < chains_.size(); ++c)
+    for (int k = chains_[c].first_atom; k < chains_[c].first_atom + chains_[c].natoms; ++k) {
+      if (g[7 * k + 5] < 0.5)
+        fail("chain " + std::to_string(c + 1) + ": atom ID " + std::to_string(atoms_[k]) + " does not exist");
+      if (g[7 * k + 6] < 0.5)
+        fail("chain " + std::to_string(c + 1) + ": atom ID " + std::to_string(atoms_[k]) + " is not in group '" +
+             group->names[igroup] + "'");
+    }
+  r0_.resize(bonds_.size());
+  std::vector<double> dirs(3 * bonds_.size());
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    double d[3];
+    for (int k = 0; k < 3; ++k) d[k] = g[7 * bonds_[b].pb + k] - g[7 * bonds_[b].pa + k];
+    min_image(d);
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double given = chains_[bonds_[b].chain].length;
+    r0_[b] = given > 0.0 ? given : r;
+    if (!(r > 0.0)) fail(bond_name(b) + ": the two atoms are at the same position");
+    const double sign = bonds_[b].lo_first ? 1.0 : -1.0;  // direction from lo to hi
+    for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
+  }
+
+  // state slots, initialised on the owner of each bond's lower-ID atom
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);  // grow/copy/exchange
+  atom->add_callback(1);  // restart
+  for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    const int i = local_index(bonds_[b].lo);
+    if (i < 0 || i >= atom->nlocal) continue;
+    double *s = slots_[i][0] == 0.0 ? slots_[i] : slots_[i] + kSlot;
+    std::fill(s, s + kSlot, 0.0);
+    s[0] = static_cast<double>(b + 1);
+    for (int k = 0; k < 3; ++k) s[8 + k] = dirs[3 * b + k];
+  }
+  comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
+  comm_reverse = three_d_ ? 6 : 3;
+
+  scalar_flag = 1;
+  vector_flag = 1;
+  size_vector = kBlock * (1 + (chains_.size() > 1 ? static_cast<int>(chains_.size()) : 0));
+  vector_.assign(size_vector, 0.0);
+  global_freq = 1;
+  extscalar = 0;
+  extvector = 0;
+  restart_global = 1;
+  restart_peratom = 1;
+  if (local_every_ > 0) {
+    local_flag = 1;
+    size_local_cols = 13;
+    size_local_rows = 0;
+    local_freq = local_every_;
+  }
+}
+
+FixBagChain::~FixBagChain() {
+  atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
+  memory->destroy(slots_);
+  memory->destroy(rbuf_);
+  if (array_local) memory->destroy(array_local);
+}
+
+int FixBagChain::setmask() { return PRE_FORCE; }
+
+void FixBagChain::fail(const std::string &msg) const {
+  soilbag::StyleArgs(lmp, "Fix", "bag/chain", id).fail(msg);
+}
+
+// `chain ids first last closed|open [length L]` or `chain file path closed|open [length L]`
+void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids) {
+  const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
+  const std::string usage = "'ids first last closed|open' or 'file path closed|open'";
+  args.need(iarg, narg, 1, "chain", usage);
+  const std::string label = "chain " + std::to_string(ids.size() + 1);
+  std::vector<long> list;
+  int next;
+  if (!std::strcmp(arg[iarg + 1], "ids")) {
+    args.need(iarg, narg, 4, "chain", usage);
+    long first = 0, last = 0;
+    for (int k = 0; k < 2; ++k) {
+      long &v = k == 0 ? first : last;
+      if (!soilbag::parse_long(arg[iarg + 2 + k], v) || v < 1)
+        fail(label + ": atom IDs must be integers >= 1, got '" + arg[iarg + 2 + k] + "'");
+    }
+    const long step = last >= first ? 1 : -1;
+    for (long t = first;; t += step) {
+      list.push_back(t);
+      if (t == last) break;
+    }
+    next = iarg + 4;
+  } else if (!std::strcmp(arg[iarg + 1], "file")) {
+    args.need(iarg, narg, 3, "chain", usage);
+    const char *path = arg[iarg + 2];
+    std::string text;
+    int ok = 1;
+    if (comm->me == 0) {
+      std::ifstream in(path);
+      if (!in) ok = 0;
+      std::stringstream ss;
+      ss << in.rdbuf();
+      text = ss.str();
+    }
+    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+    if (!ok) fail(label + ": cannot read the ID file '" + std::string(path) + "'");
+    long size = static_cast<long>(text.size());
+    MPI_Bcast(&size, 1, MPI_LONG, 0, world);
+    text.resize(size);
+    MPI_Bcast(&text[0], static_cast<int>(size), MPI_CHAR, 0, world);
+    std::string error;
+    if (!core::parse_id_list(text, list, error)) fail(label + ": ID file '" + std::string(path) + "', " + error);
+    next = iarg + 3;
+  } else {
+    fail("keyword 'chain' needs " + usage + ", got '" + arg[iarg + 1] + "'");
+  }
+  const char *mode = arg[next];
+  Chain ch{};
+  if (!std::strcmp(mode, "closed")) ch.closed = true;
+  else if (!std::strcmp(mode, "open")) ch.closed = false;
+  else fail(label + ": expected 'closed' or 'open', got '" + mode + "'");
+  ++next;
+  ch.length = -1.0;
+  if (next < narg && !std::strcmp(arg[next], "length")) {
+    if (next + 1 >= narg) fail(label + ": 'length' needs a value");
+    const double v = args.number(arg[next + 1], label + ": length");
+    if (!(v > 0.0)) fail(label + ": length must be > 0, got " + arg[next + 1]);
+    ch.length = v;
+    next += 2;
+  }
+  const std::string problem = core::chain_problem(list, ch.closed);
+  if (!problem.empty()) fail(label + ": " + problem);
+  ids.push_back(list);
+  chains_.push_back(ch);
+  iarg = next;
+}
+
+int FixBagChain::local_index(int tag) const {
+  if (tag < 1 || tag > atom->map_tag_max) return -1;
+  return atom->map(tag);
+}
+
+// Per chain atom, summed over ranks: x y z radius mass owned ingroup.
+std::vector<double> FixBagChain::gather_atoms() const {
+  const int n = static_cast<int>(atoms_.size());
+  std::vector<double> mine(7 * n, 0.0), all(7 * n, 0.0);
+  for (int k = 0; k < n; ++k) {
+    const int i = local_index(atoms_[k]);
+    if (i < 0 || i >= atom->nlocal) continue;
+    double *p = &mine[7 * k];
+    p[0] = atom->x[i][0];
+    p[1] = atom->x[i][1];
+    p[2] = atom->x[i][2];
+    p[3] = atom->radius[i];
+    p[4] = atom->rmass[i];
+    p[5] = 1.0;
+    p[6] = (atom->mask[i] & groupbit) ? 1.0 : 0.0;
+  }
+  MPI_Allreduce(mine.data(), all.data(), 7 * n, MPI_DOUBLE, MPI_SUM, world);
+  return all;
+}
+
+void FixBagChain::min_image(double *d) const {
+  if (domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)) domain->minimum_image(d);
+}
+
+// Contiguous centres of one chain (x y z per atom) from gathered data: each
+// next atom is placed at the minimum image of its offset from the previous one.
+void FixBagChain::unwrap_chain(const std::vector<double> &g, int c, std::vector<double> &p) const {
+  const Chain &ch = chains_[c];
+  p.resize(3 * ch.natoms);
+  for (int k = 0; k < ch.natoms; ++k) {
+    const double *x = &g[7 * (ch.first_atom + k)];
+    if (k == 0) {
+      for (int m = 0; m < 3; ++m) p[m] = x[m];
+      continue;
+    }
+    double d[3];
+    for (int m = 0; m < 3; ++m) d[m] = x[m] - g[7 * (ch.first_atom + k - 1) + m];
+    min_image(d);
+    for (int m = 0; m < 3; ++m) p[3 * k + m] = p[3 * (k - 1) + m] + d[m];
+  }
+}
+
+std::string FixBagChain::bond_name(int b) const {
+  return "bond " + std::to_string(b + 1) + " of chain " + std::to_string(bonds_[b].chain + 1) + " (atoms " +
+         std::to_string(atoms_[bonds_[b].pa]) + "-" + std::to_string(atoms_[bonds_[b].pb]) + ")";
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixBagChain::init() {
+  if (std::strncmp(update->integrate_style, "respa", 5) == 0) fail("run_style respa is not supported");
+  if (!comm->ghost_velocity)
+    fail("needs the velocities of ghost atoms: add 'communicate single vel yes' before the run");
+  check_timestep();
+}
+
+// Critical time step of the bond springs (translation and rotation, with the
+// particles' real masses and moments of inertia), by the block Gershgorin
+// bound of core/timestep.h; warns above dt_warn_ of it, stops at or above it.
+void FixBagChain::check_timestep() {
+  const std::vector<double> g = gather_atoms();
+  const int n = static_cast<int>(atoms_.size());
+  for (int k = 0; k < n; ++k)
+    if (!(g[7 * k + 3] > 0.0 && g[7 * k + 4] > 0.0))
+      fail("atom ID " + std::to_string(atoms_[k]) + " of a chain needs radius > 0 and mass > 0");
+  const double c = inertia_factor(three_d_);
+  std::vector<core::DofRow> trans, rot;
+  trans.reserve(n);
+  rot.reserve(n);
+  for (int k = 0; k < n; ++k) {
+    trans.emplace_back(g[7 * k + 4]);
+    rot.emplace_back(c * g[7 * k + 4] * g[7 * k + 3] * g[7 * k + 3]);
+  }
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    const int a = bonds_[b].pa, e = bonds_[b].pb;
+    double d[3];
+    for (int m = 0; m < 3; ++m) d[m] = g[7 * e + m] - g[7 * a + m];
+    min_image(d);
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    const double ra = g[7 * a + 3], rb = g[7 * e + 3];
+    const core::BondSection s = three_d_ ? core::bond_section_3d(ra, rb, lambda_)
+                                         : core::bond_section_2d(ra, rb, lambda_, thickness_);
+    double la, lb;
+    core::bond_lever_arms(r, ra, rb, la, lb);
+    core::add_bond_rows(core::bond_blocks(law_, s, la, lb), trans[a], rot[a], trans[e], rot[e]);
+  }
+  core::TimestepLimit limit;
+  for (int k = 0; k < n; ++k) {
+    limit.consider(core::verlet_limit(trans[k].omega2_bound(), law_.beta),
+                   "translation of atom ID " + std::to_string(atoms_[k]));
+    limit.consider(core::verlet_limit(rot[k].omega2_bound(), law_.beta),
+                   "rotation of atom ID " + std::to_string(atoms_[k]));
+  }
+  dt_limit_ = limit.dt;
+  dt_what_ = limit.what;
+  const double dt = update->dt;
+  if (comm->me == 0) {
+    const std::string text = "Fix bag/chain " + std::string(id) + ": critical time step of the bonds " +
+                             fmt(dt_limit_) + " s (" + dt_what_ + "); the time step " + fmt(dt) + " s is " +
+                             fmt(dt / dt_limit_) + " of it\n";
+    if (screen) fputs(text.c_str(), screen);
+    if (logfile) fputs(text.c_str(), logfile);
+  }
+  if (!(dt_warn_ > 0.0)) return;
+  const core::TimestepVerdict v = core::judge_timestep(dt, dt_limit_, dt_warn_);
+  if (v == core::TimestepVerdict::kUnstable)
+    fail("the time step " + fmt(dt) + " s is at or above the stable limit " + fmt(dt_limit_) +
+         " s of the bond springs (" + dt_what_ + "); reduce the time step");
+  if (v == core::TimestepVerdict::kWarn && comm->me == 0) {
+    const std::string text = "Fix bag/chain " + std::string(id) + ": the time step " + fmt(dt) + " s is above " +
+                             fmt(dt_warn_) + " of the stable limit " + fmt(dt_limit_) + " s of the bond springs (" +
+                             dt_what_ + ")";
+    error->warning(FLERR, text.c_str());
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+// The list of bonds this rank computes; valid until the next exchange of atoms,
+// so rebuilt in setup and on every reneighbouring step.  Also the place where
+// the decomposition is checked, collectively: every bond found once, partners
+// present, bonds shorter than the ghost cutoff.
+void FixBagChain::rebuild_work() {
+  work_.clear();
+  const int nlocal = atom->nlocal;
+  double **x = atom->x;
+  double cut = comm->cutghost[0];
+  for (int k = 1; k < domain->dimension; ++k) cut = std::min(cut, comm->cutghost[k]);
+  int count = 0, missing = 0, cross = 0;
+  struct {
+    double value;
+    int index;
+  } worst{-kInf, -1}, worst_all;
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    const Bond &bd = bonds_[b];
+    const int i = local_index(bd.lo);
+    if (i < 0 || i >= nlocal) continue;
+    ++count;
+    int slot = -1;
+    for (int s = 0; s < kSlots; ++s)
+      if (slots_[i][s * kSlot] == static_cast<double>(b + 1)) slot = s;
+    if (slot < 0) error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
+                                     " has lost its state (internal error)").c_str());
+    const int j = local_index(bd.hi);
+    if (j < 0) {
+      missing = std::max(missing, static_cast<int>(b) + 1);
+      continue;
+    }
+    if (j >= nlocal) cross = 1;
+    double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+    min_image(d);
+    const double excess = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - cut;
+    if (excess > worst.value) worst = {excess, static_cast<int>(b)};
+    Work w{};
+    w.i = i;
+    w.j = j;
+    w.slot = slot;
+    w.bond = static_cast<int>(b);
+    work_.push_back(w);
+  }
+  int sums[1] = {count}, sums_all[1];
+  int maxes[2] = {missing, cross}, maxes_all[2];
+  MPI_Allreduce(sums, sums_all, 1, MPI_INT, MPI_SUM, world);
+  MPI_Allreduce(maxes, maxes_all, 2, MPI_INT, MPI_MAX, world);
+  MPI_Allreduce(&worst, &worst_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
+  cross_rank_ = maxes_all[1] != 0;
+  const std::string raise = "raise the ghost cutoff with 'communicate single cutoff <length> vel yes'";
+  if (maxes_all[0] > 0) {
+    const int b = maxes_all[0] - 1;
+    fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].hi) +
+         " is neither owned nor a ghost on the rank that owns atom " + std::to_string(bonds_[b].lo) +
+         ": it was lost, or the bond is longer than the ghost cutoff " + fmt(cut) + " m; " + raise);
+  }
+  if (sums_all[0] != static_cast<int>(bonds_.size())) {
+    std::vector<int> seen(bonds_.size(), 0), seen_all(bonds_.size(), 0);
+    for (const Work &w : work_) seen[w.bond] = 1;
+    MPI_Allreduce(seen.data(), seen_all.data(), static_cast<int>(seen.size()), MPI_INT, MPI_MAX, world);
+    const int b = static_cast<int>(std::find(seen_all.begin(), seen_all.end(), 0) - seen_all.begin());
+    fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].lo) + " was lost (left the box?)");
+  }
+  if (worst_all.value > 0.0)
+    fail(bond_name(worst_all.index) + " is " + fmt(worst_all.value + cut) + " m long, longer than the ghost cutoff " +
+         fmt(cut) + " m, so its atoms may not see each other across MPI ranks; " + raise);
+}
+
+void FixBagChain::setup_pre_force(int) {
+  rebuild_work();
+  compute_bonds(0.0);  // forces of the current state: no increment in a setup
+}
+
+void FixBagChain::pre_force(int) {
+  if (neighbor->ago == 0) rebuild_work();
+  compute_bonds(update->dt);
+}
+
+void FixBagChain::compute_bonds(double dt) {
+  stats_valid_ = false;
+  if (cross_rank_) {
+    if (atom->nmax > rbuf_nmax_) {
+      rbuf_nmax_ = atom->nmax;
+      memory->destroy(rbuf_);
+      memory->create(rbuf_, rbuf_nmax_, comm_reverse, "bag/chain:rbuf");
+    }
+    const int nall = atom->nlocal + atom->nghost;
+    for (int i = atom->nlocal; i < nall; ++i) std::fill(rbuf_[i], rbuf_[i] + comm_reverse, 0.0);
+  }
+  if (three_d_) bond_loop<true>(dt);
+  else bond_loop<false>(dt);
+  if (cross_rank_) comm->reverse_comm_fix(this);
+  if (local_every_ > 0 && update->ntimestep % local_every_ == 0) fill_local();
+}
+
+template <bool ThreeD>
+void FixBagChain::bond_loop(double dt) {
+  const int nlocal = atom->nlocal;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  const int *tag = atom->tag;
+  const bool damped = law_.beta > 0.0;
+  const double c_inertia = inertia_factor(ThreeD);
+  for (Work &w : work_) {
+    const int i = w.i, j = w.j;
+    double *s = slots_[i] + w.slot * kSlot;
+    if (tag[i] != bonds_[w.bond].lo)
+      error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": stale bond list (internal error)").c_str());
+    w.flags = 0;
+    if (s[1] != 0.0) {
+      w.flags = kFlagBroken;
+      w.tension = w.shear = w.moment = w.energy = w.f[0] = w.f[1] = w.f[2] = 0.0;
+      continue;
+    }
+    const double ra = radius[i], rb = radius[j];
+    core::BondSection sec = ThreeD ? core::bond_section_3d(ra, rb, lambda_)
+                                   : core::bond_section_2d(ra, rb, lambda_, thickness_);
+    core::BondDashpots dp;
+    if (damped)
+      dp = core::bond_dashpots(law_, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
+                               c_inertia * rmass[j] * rb * rb);
+    double fa[3] = {0.0, 0.0, 0.0}, ta[3] = {0.0, 0.0, 0.0}, tb[3] = {0.0, 0.0, 0.0};
+    core::BondReport rep;
+    if (ThreeD) {
+      core::BondMotion3D q;
+      for (int k = 0; k < 3; ++k) {
+        q.d[k] = x[j][k] - x[i][k];
+        q.v[k] = v[j][k] - v[i][k];
+        q.wa[k] = omega[i][k];
+        q.wb[k] = omega[j][k];
+      }
+      min_image(q.d);
+      q.ra = ra;
+      q.rb = rb;
+      core::BondState3D st;
+      for (int k = 0; k < 3; ++k) st.fs[k] = s[2 + k], st.m[k] = s[5 + k], st.n[k] = s[8 + k];
+      const core::BondForce3D out = core::bond_step_3d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
+      for (int k = 0; k < 3; ++k) s[2 + k] = st.fs[k], s[5 + k] = st.m[k], s[8 + k] = st.n[k];
+      for (int k = 0; k < 3; ++k) fa[k] = out.f[k], ta[k] = out.ta[k], tb[k] = out.tb[k];
+      rep = out.report;
+    } else {
+      core::BondMotion2D q;
+      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], 0.0};
+      min_image(d);
+      q.dx = d[0];
+      q.dy = d[1];
+      q.vx = v[j][0] - v[i][0];
+      q.vy = v[j][1] - v[i][1];
+      q.wa = omega[i][2];
+      q.wb = omega[j][2];
+      q.ra = ra;
+      q.rb = rb;
+      core::BondState2D st{s[2], s[5]};
+      const core::BondForce2D out = core::bond_step_2d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
+      s[2] = st.fs;
+      s[5] = st.m;
+      fa[0] = out.fx;
+      fa[1] = out.fy;
+      ta[2] = out.ta;
+      tb[2] = out.tb;
+      rep = out.report;
+    }
+    if (rep.broke) s[1] = 1.0;
+    w.flags = (rep.slack ? kFlagSlack : 0) | (rep.broke ? kFlagBroken : 0);
+    w.tension = rep.tension;
+    w.shear = rep.shear;
+    w.moment = rep.moment;
+    w.energy = rep.energy;
+    for (int k = 0; k < 3; ++k) {
+      w.f[k] = fa[k];
+      f[i][k] += fa[k];
+      torque[i][k] += ta[k];
+    }
+    if (j < nlocal) {
+      for (int k = 0; k < 3; ++k) {
+        f[j][k] -= fa[k];
+        torque[j][k] += tb[k];
+      }
+    } else if (ThreeD) {
+      for (int k = 0; k < 3; ++k) {
+        rbuf_[j][k] -= fa[k];
+        rbuf_[j][3 + k] += tb[k];
+      }
+    } else {
+      rbuf_[j][0] -= fa[0];
+      rbuf_[j][1] -= fa[1];
+      rbuf_[j][2] += tb[2];
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixBagChain::pack_reverse_comm(int n, int first, double *buf) {
+  int m = 0;
+  for (int i = first; i < first + n; ++i)
+    for (int k = 0; k < comm_reverse; ++k) buf[m++] = rbuf_[i][k];
+  return comm_reverse;
+}
+
+void FixBagChain::unpack_reverse_comm(int n, int *list, double *buf) {
+  const int nlocal = atom->nlocal;
+  double **f = atom->f, **torque = atom->torque;
+  int m = 0;
+  for (int k = 0; k < n; ++k) {
+    const int j = list[k];
+    if (j < nlocal) {
+      if (three_d_) {
+        for (int c = 0; c < 3; ++c) f[j][c] += buf[m + c], torque[j][c] += buf[m + 3 + c];
+      } else {
+        f[j][0] += buf[m];
+        f[j][1] += buf[m + 1];
+        torque[j][2] += buf[m + 2];
+      }
+    } else {
+      for (int c = 0; c < comm_reverse; ++c) rbuf_[j][c] += buf[m + c];
+    }
+    m += comm_reverse;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+// Global statistics of the last force computation (collective).
+void FixBagChain::ensure_stats() {
+  if (stats_valid_) return;
+  const int nb = static_cast<int>(bonds_.size());
+  std::vector<double> mine(4 * nb, 0.0), all(4 * nb, 0.0);
+  for (const Work &w : work_) {
+    double *p = &mine[4 * w.bond];
+    p[0] = w.tension;
+    p[1] = w.energy;
+    p[2] = (w.flags & kFlagBroken) ? 1.0 : 0.0;
+    p[3] = (w.flags & kFlagSlack) ? 1.0 : 0.0;
+  }
+  MPI_Allreduce(mine.data(), all.data(), 4 * nb, MPI_DOUBLE, MPI_SUM, world);
+  const std::vector<double> g = gather_atoms();
+
+  struct Acc {
+    double tsum = 0.0, tmin = kInf, tmax = -kInf, intact = 0.0, length = 0.0, length0 = 0.0, area = 0.0,
+           xmin = kInf, xmax = -kInf, ymin = kInf, ymax = -kInf, xs = 0.0, ys = 0.0, natoms = 0.0,
+           broken = 0.0, slack = 0.0, energy = 0.0;
+    void write(double *out) const {
+      out[kTMean] = intact > 0.0 ? tsum / intact : 0.0;
+      out[kTMin] = intact > 0.0 ? tmin : 0.0;
+      out[kTMax] = intact > 0.0 ? tmax : 0.0;
+      out[kLength] = length;
+      out[kLength0] = length0;
+      out[kDeltaL] = length - length0;
+      out[kWidth] = xmax - xmin;
+      out[kHeight] = ymax - ymin;
+      out[kArea] = area;
+      out[kXc] = xs / natoms;
+      out[kYc] = ys / natoms;
+      out[kBrokenCount] = broken;
+      out[kSlackCount] = slack;
+      out[kEnergy] = energy;
+    }
+  } total;
+  std::vector<double> p;
+  for (int c = 0; c < chain_count(); ++c) {
+    const Chain &ch = chains_[c];
+    Acc acc;
+    for (int b = ch.first_bond; b < ch.first_bond + ch.nbonds; ++b) {
+      const double *q = &all[4 * b];
+      acc.length0 += r0_[b];
+      acc.broken += q[2];
+      acc.slack += q[3];
+      acc.energy += q[1];
+      if (q[2] != 0.0) continue;
+      acc.tsum += q[0];
+      acc.tmin = std::min(acc.tmin, q[0]);
+      acc.tmax = std::max(acc.tmax, q[0]);
+      acc.intact += 1.0;
+    }
+    unwrap_chain(g, c, p);
+    const core::ChainShape shape = core::chain_shape(p.data(), ch.natoms, 3, ch.closed);
+    acc.length = shape.length;
+    acc.area = shape.area;
+    acc.xmin = shape.xmin;
+    acc.xmax = shape.xmax;
+    acc.ymin = shape.ymin;
+    acc.ymax = shape.ymax;
+    acc.xs = shape.xc * ch.natoms;
+    acc.ys = shape.yc * ch.natoms;
+    acc.natoms = ch.natoms;
+    if (chain_count() > 1) acc.write(&vector_[kBlock * (c + 1)]);
+    total.tsum += acc.tsum;
+    total.tmin = std::min(total.tmin, acc.tmin);
+    total.tmax = std::max(total.tmax, acc.tmax);
+    total.intact += acc.intact;
+    total.length += acc.length;
+    total.length0 += acc.length0;
+    total.area += acc.area;
+    total.xmin = std::min(total.xmin, acc.xmin);
+    total.xmax = std::max(total.xmax, acc.xmax);
+    total.ymin = std::min(total.ymin, acc.ymin);
+    total.ymax = std::max(total.ymax, acc.ymax);
+    total.xs += acc.xs;
+    total.ys += acc.ys;
+    total.natoms += acc.natoms;
+    total.broken += acc.broken;
+    total.slack += acc.slack;
+    total.energy += acc.energy;
+  }
+  total.write(&vector_[0]);
+  stats_valid_ = true;
+}
+
+double FixBagChain::compute_scalar() {
+  ensure_stats();
+  return vector_[kTMean];
+}
+
+double FixBagChain::compute_vector(int n) {
+  ensure_stats();
+  return vector_[n];
+}
+
+core::ChainShape FixBagChain::chain_shape(int c) {
+  const std::vector<double> g = gather_atoms();
+  std::vector<double> p;
+  unwrap_chain(g, c, p);
+  return core::chain_shape(p.data(), chains_[c].natoms, 3, chains_[c].closed);
+}
+
+std::vector<int> FixBagChain::chain_ids(int c) const {
+  const Chain &ch = chains_[c];
+  return std::vector<int>(atoms_.begin() + ch.first_atom, atoms_.begin() + ch.first_atom + ch.natoms);
+}
+
+// Per-bond rows of this rank's bonds (collective: needs the chain centres).
+void FixBagChain::fill_local() {
+  ensure_stats();
+  const int rows = static_cast<int>(work_.size());
+  if (rows > local_rows_max_) {
+    local_rows_max_ = rows;
+    memory->destroy(array_local);
+    memory->create(array_local, local_rows_max_, size_local_cols, "bag/chain:array_local");
+  }
+  size_local_rows = rows;
+  double **x = atom->x;
+  for (int r = 0; r < rows; ++r) {
+    const Work &w = work_[r];
+    const Bond &b = bonds_[w.bond];
+    double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
+    min_image(d);
+    const double mid[3] = {x[w.i][0] + 0.5 * d[0], x[w.i][1] + 0.5 * d[1], x[w.i][2] + 0.5 * d[2]};
+    const double *centre = &vector_[chain_count() > 1 ? kBlock * (b.chain + 1) : 0];
+    double *row = array_local[r];
+    row[0] = w.bond + 1;
+    row[1] = b.chain + 1;
+    row[2] = atoms_[b.pa];
+    row[3] = atoms_[b.pb];
+    row[4] = mid[0];
+    row[5] = mid[1];
+    row[6] = mid[2];
+    row[7] = std::atan2(mid[1] - centre[kYc], mid[0] - centre[kXc]);
+    row[8] = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    row[9] = w.tension;
+    // Signs relative to the chain-order first atom ID1: in 2D the shear along
+    // t = z x n(ID1->ID2) is the same seen from either end; the moment flips.
+    row[10] = w.shear;
+    row[11] = (!three_d_ && !b.lo_first) ? -w.moment : w.moment;
+    row[12] = (w.flags & kFlagBroken) ? 1.0 : 0.0;
+  }
+}
+
+void FixBagChain::for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit) {
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  for (const Work &w : work_) {
+    if (w.flags) continue;  // broken or slack: no force
+    soilbag::Interaction it;
+    it.kind = soilbag::InteractionKind::kBond;
+    it.a = w.i;
+    it.b = w.j;
+    double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
+    min_image(d);
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    double la, lb;
+    core::bond_lever_arms(r, radius[w.i], radius[w.j], la, lb);
+    for (int k = 0; k < 3; ++k) {
+      it.xa[k] = x[w.i][k];
+      it.xb[k] = x[w.i][k] + d[k];
+      it.xc[k] = x[w.i][k] + la * d[k] / r;
+      it.f[k] = w.f[k];
+    }
+    visit(it);
+  }
+}
+
+void *FixBagChain::extract(const char *name, int &dim) {
+  dim = 0;
+  if (!std::strcmp(name, "dt_limit")) return &dt_limit_;
+  return nullptr;
+}
+
+/* ---------------------------------------------------------------------- */
+// Per-atom state: allocation, migration, restart.  Only non-empty slots travel:
+// [number of slots, slot data ...].
+
+void FixBagChain::grow_arrays(int nmax) {
+  memory->grow(slots_, nmax, kPerAtom, "bag/chain:slots");
+  for (int i = slots_nmax_; i < nmax; ++i) set_arrays(i);
+  slots_nmax_ = nmax;
+}
+
+void FixBagChain::copy_arrays(int i, int j, int) { std::memcpy(slots_[j], slots_[i], kPerAtom * sizeof(double)); }
+
+void FixBagChain::set_arrays(int i) { std::fill(slots_[i], slots_[i] + kPerAtom, 0.0); }
+
+int FixBagChain::pack_exchange(int i, double *buf) {
+  int m = 1, used = 0;
+  for (int s = 0; s < kSlots; ++s) {
+    const double *slot = slots_[i] + s * kSlot;
+    if (slot[0] == 0.0) continue;
+    std::memcpy(buf + m, slot, kSlot * sizeof(double));
+    m += kSlot;
+    ++used;
+  }
+  buf[0] = used;
+  return m;
+}
+
+int FixBagChain::unpack_exchange(int nlocal, double *buf) {
+  const int used = static_cast<int>(buf[0]);
+  set_arrays(nlocal);
+  std::memcpy(slots_[nlocal], buf + 1, used * kSlot * sizeof(double));
+  return 1 + used * kSlot;
+}
+
+int FixBagChain::pack_restart(int i, double *buf) {
+  const int m = pack_exchange(i, buf + 1);
+  buf[0] = m + 1;
+  return m + 1;
+}
+
+void FixBagChain::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  unpack_exchange(nlocal, &extra[nlocal][m + 1]);
+}
+
+int FixBagChain::size_restart(int i) {
+  int used = 0;
+  for (int s = 0; s < kSlots; ++s)
+    if (slots_[i][s * kSlot] != 0.0) ++used;
+  return 2 + used * kSlot;
+}
+
+int FixBagChain::maxsize_restart() { return 2 + kPerAtom; }
+
+// Global restart data: the topology (to check the fix is redefined with the
+// same chains) and the reference lengths.
+void FixBagChain::write_restart(FILE *fp) {
+  if (comm->me != 0) return;
+  std::vector<double> list;
+  list.push_back(static_cast<double>(chains_.size()));
+  list.push_back(static_cast<double>(bonds_.size()));
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    list.push_back(bonds_[b].lo);
+    list.push_back(bonds_[b].hi);
+    list.push_back(r0_[b]);
+  }
+  const int size = static_cast<int>(list.size() * sizeof(double));
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(list.data(), sizeof(double), list.size(), fp);
+}
+
+void FixBagChain::restart(char *buf) {
+  const double *list = reinterpret_cast<const double *>(buf);
+  const int nchains = static_cast<int>(list[0]), nbonds = static_cast<int>(list[1]);
+  bool same = nchains == chain_count() && nbonds == static_cast<int>(bonds_.size());
+  for (int b = 0; same && b < nbonds; ++b)
+    same = static_cast<int>(list[2 + 3 * b]) == bonds_[b].lo && static_cast<int>(list[3 + 3 * b]) == bonds_[b].hi;
+  if (!same)
+    fail("the chains differ from those stored in the restart file (" + std::to_string(nchains) + " chain(s), " +
+         std::to_string(nbonds) + " bonds): define the fix with the same chains as before the restart");
+  for (int b = 0; b < nbonds; ++b) r0_[b] = list[4 + 3 * b];
+}
+
+double FixBagChain::memory_usage() {
+  return static_cast<double>(slots_nmax_) * kPerAtom * sizeof(double) +
+         static_cast<double>(rbuf_nmax_) * comm_reverse * sizeof(double) +
+         static_cast<double>(work_.capacity()) * sizeof(Work) +
+         static_cast<double>(local_rows_max_) * size_local_cols * sizeof(double);
+}

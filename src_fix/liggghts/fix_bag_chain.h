@@ -1,0 +1,132 @@
+/* fix bag/chain: chains of particles joined by parallel bonds (Potyondy &
+   Cundall 2004) for LIGGGHTS 3.8 -- the woven bag of a soilbag, closed, or an
+   open strip.  Part of the soilbag package; the bond law lives in
+   src_fix/core/parallel_bond.h, the chain geometry in src_fix/core/chain_shape.h.
+   Drops into a LIGGGHTS src/ tree unchanged (with core/ on the include path). */
+
+#ifdef FIX_CLASS
+
+FixStyle(bag/chain,FixBagChain)
+
+#else
+
+#ifndef SOILBAG_FIX_BAG_CHAIN_H
+#define SOILBAG_FIX_BAG_CHAIN_H
+
+#include <string>
+#include <vector>
+
+#include "chain_shape.h"
+#include "fix.h"
+#include "parallel_bond.h"
+#include "soilbag_interactions.h"
+
+namespace LAMMPS_NS {
+
+class FixBagChain : public Fix, public soilbag::InteractionSource {
+ public:
+  FixBagChain(class LAMMPS *, int, char **);
+  ~FixBagChain() override;
+  int setmask() override;
+  void init() override;
+  void setup_pre_force(int) override;
+  void pre_force(int) override;
+  double compute_scalar() override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+  void *extract(const char *, int &) override;
+  double memory_usage() override;
+
+  /// Bonds computed by this rank at the last force computation (kBond; A is
+  /// the atom of lower ID, owned here; f is the force on A, dashpots included).
+  void for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit) override;
+
+  // Chain geometry for other styles.  chain_shape() is collective (every rank calls it).
+  int chain_count() const { return static_cast<int>(chains_.size()); }
+  std::vector<int> chain_ids(int chain) const;
+  bool chain_closed(int chain) const { return chains_[chain].closed; }
+  soilbag::core::ChainShape chain_shape(int chain);
+  double critical_timestep() const { return dt_limit_; }
+
+  static constexpr int kBlock = 14;  // global vector entries per block (fix-wide, then per chain)
+
+ private:
+  struct Chain {
+    int first_atom, natoms, first_bond, nbonds;
+    bool closed;
+    double length;  // given reference length, < 0: distance at creation
+  };
+  struct Bond {
+    int pa, pb;        // flat chain-atom indices, in chain order (pa first)
+    int lo, hi;        // atom IDs, lo < hi: lo owns the state and computes
+    int chain;
+    bool lo_first;     // lo is the chain-order first atom (pa)
+  };
+  // One bond this rank computes: local indices, where its state is, last result.
+  struct Work {
+    int i, j, slot, bond;
+    double f[3];
+    double tension, shear, moment, energy;
+    int flags;  // kFlagSlack, kFlagBroken
+  };
+  static constexpr int kFlagSlack = 1, kFlagBroken = 2;
+  // Per-atom state: two slots (an atom is the lower-ID end of at most two bonds):
+  // [0] bond index + 1 (0: empty), [1] broken, [2..4] shear force, [5..7]
+  // moment, [8..10] bond direction at the last update (3D).
+  static constexpr int kSlot = 11, kSlots = 2, kPerAtom = kSlot * kSlots;
+
+  std::vector<Chain> chains_;
+  std::vector<int> atoms_;  // chain atom IDs, chain after chain, in chain order
+  std::vector<Bond> bonds_;
+  std::vector<double> r0_;  // reference length of each bond (every rank holds all)
+
+  soilbag::core::BondLaw law_;
+  double lambda_, thickness_;
+  double dt_warn_;     // warn above this fraction of the limit; <= 0: no check
+  int local_every_;    // per-bond local data every N steps, 0: none
+  bool three_d_;
+
+  double **slots_;
+  int slots_nmax_;
+  std::vector<Work> work_;
+  bool cross_rank_;    // some bond has its partner on another rank (reverse comm needed)
+  double **rbuf_;      // forces/torques on ghost partners, sent home by reverse comm
+  int rbuf_nmax_;
+
+  std::vector<double> vector_;
+  bool stats_valid_;
+  double dt_limit_;
+  std::string dt_what_;
+  int local_rows_max_;
+
+  [[noreturn]] void fail(const std::string &msg) const;
+  int local_index(int tag) const;
+  void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
+  std::vector<double> gather_atoms() const;
+  void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
+  void min_image(double *d) const;
+  std::string bond_name(int b) const;
+  void rebuild_work();
+  void compute_bonds(double dt);
+  template <bool ThreeD> void bond_loop(double dt);
+  void ensure_stats();
+  void fill_local();
+  void check_timestep();
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
