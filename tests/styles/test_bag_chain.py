@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, MASS, R, RHO, SPACING, local_frames,
+from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, MASS, R, RHO, SPACING, bag_data,
+                               final_state, local_frames,
                                straight_chain, thermo_blocks, two_disks)
 from conftest import error_message, run
 from soilbag.bagdata import stadium, write_data
@@ -73,15 +74,23 @@ def test_sheared_shear_force(tmp_path, ranks):
     check_balance(th)
 
 
-def test_rotated_moment(tmp_path, ranks):
+@pytest.mark.parametrize("order", ["1 2", "2 1"])
+def test_rotated_moment(tmp_path, ranks, order):
+    """B (atom 2) turned by dtheta: moment kn I dtheta.  The local data give the
+    moment on the chain's first atom ID1: +kn I dtheta on atom 1 ("1 2"), the
+    opposite on atom 2 ("2 1"); the 2D shear force is the same seen from either end."""
     w, steps, dt = 3.0, 100, 1e-6
-    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, w2=(0, 0, w), origin=ORIGIN)
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, args=f"1e8 1e7 chain ids {order} open",
+                               w2=(0, 0, w), origin=ORIGIN)
     dtheta = w * steps * dt
     want = KNI * dtheta
-    err = abs(rows["M"][0] / want - 1)
+    first = int(order.split()[0])
+    assert rows["id1"][0] == first
+    err = abs(rows["M"][0] / (want if first == 1 else -want) - 1)
     # B's material point at the bond centre slides by -lB dtheta: shear -ks A lB dtheta
     fs = -KSA * 0.5 * SPACING * dtheta
-    print(f"rotated by {dtheta:.3g} rad: M = {rows['M'][0]:.12g} N m (kn I dtheta = {want:.12g}), error {err:.2e}")
+    print(f"rotated by {dtheta:.3g} rad: M = {rows['M'][0]:.12g} N m on atom {first} (kn I dtheta = {want:.12g}), "
+          f"error {err:.2e}")
     assert err < 1e-9
     assert rows["Fs"][0] == pytest.approx(fs, rel=1e-9)
     assert th["tz1"] == pytest.approx(0.5 * SPACING * fs + want, rel=1e-9)
@@ -125,3 +134,186 @@ def test_breakage_at_the_strength(tmp_path, ranks, mode):
     tension_before = [r["T"][0] for s, r in frames if s == first - 1][0]
     if mode == "tension":
         assert tension_before == pytest.approx(KNA * (first - 1) * v * dt, rel=1e-8)
+
+
+def test_series_chain_uniform_tension(tmp_path, ranks):
+    """10 bonds in series stretched by delta: every bond carries kn A delta / 10,
+    and so do the supports (reactions)."""
+    n, delta = 11, 1e-5
+    straight_chain(tmp_path / "chain.data", n, x0=-5 * SPACING - 1e-4)
+    run("bag_chain_series.in", tmp_path, np=ranks, n=n, delta=delta)
+    want = KNA * delta / (n - 1)
+    step, rows = local_frames(tmp_path)[-1]
+    err = np.abs(rows["T"] / want - 1).max()
+    th = {k: v[-1] for k, v in thermo_blocks(tmp_path)[-1].items()}
+    print(f"series chain: T = {rows['T'].mean():.12g} N (kn A delta / n = {want:.12g}), max error {err:.2e}; "
+          f"reactions {th['frz[1]']:.12g}, {th['hold[1]']:.12g} N")
+    assert len(rows["T"]) == n - 1
+    assert err < 1e-7
+    assert th["frz[1]"] == pytest.approx(want, rel=1e-7)
+    assert th["hold[1]"] == pytest.approx(-want, rel=1e-7)
+    assert th["bag[2]"] == pytest.approx(want, rel=1e-7) and th["bag[3]"] == pytest.approx(want, rel=1e-7)
+
+
+def test_cantilever_tip_deflection(tmp_path, ranks):
+    """A clamped chain of n bonds under a tip load P.  Beam theory with EI = kn I
+    l_b (l_b the bond length): delta = P L^3 / (3 EI).  The discrete chain, exactly:
+    rotation jumps M_k / (kn I) at the bond centres (M_k = P l_b (n - k + 1/2)) and a
+    shear slip P / (ks A) per bond give delta = P l_b^2 (n^3/3 - n/12) / (kn I) + n P / (ks A)."""
+    n, load = 10, 0.05
+    straight_chain(tmp_path / "chain.data", n + 1, x0=-5 * SPACING - 1e-4)
+    run("bag_chain_cantilever.in", tmp_path, np=ranks, n=n + 1, load=load)
+    th = thermo_blocks(tmp_path)[-1]
+    tip, speed = -th["tipy"][-1], abs(th["tipv"][-1])
+    length = n * SPACING
+    beam = load * length ** 3 / (3 * KNI * SPACING)
+    discrete = load * SPACING ** 2 * (n ** 3 / 3 - n / 12) / KNI + n * load / KSA
+    e_beam, e_discrete = tip / beam - 1, tip / discrete - 1
+    print(f"cantilever: tip deflection {tip:.9g} m; beam theory {beam:.9g} m (error {e_beam:+.2e}); "
+          f"discrete chain {discrete:.9g} m (error {e_discrete:+.2e}); tip speed {speed:.1e} m/s")
+    assert speed < 1e-6 * tip / 1e-3  # static: moved less than 1e-6 of the deflection per ms
+    assert abs(e_discrete) < 2e-4      # geometric nonlinearity ~ (tip / L)^2
+    assert abs(e_beam) < 0.05          # the issue's bound
+
+
+def ring(n: int, chord: float):
+    radius = chord / (2 * math.sin(math.pi / n))
+    phi = 2 * math.pi * np.arange(n) / n
+    return np.column_stack([radius * np.cos(phi), radius * np.sin(phi)])
+
+
+def test_central_chain_matches_bond_style_harmonic(tmp_path, ranks):
+    """A ring of 24 disks with random velocities, 3000 steps: bag/chain with ks =
+    0 against bond_style harmonic with K = kn A / 2 (LIGGGHTS' harmonic energy is
+    K (r - r0)^2, so its force is 2 K (r - r0)): the same trajectory to round-off."""
+    n = 24
+    x = ring(n, SPACING)
+    gen = np.random.default_rng(4)
+    v = 0.2 * gen.uniform(-1, 1, (n, 2))
+    write_data(tmp_path / "ring.data", x, D, RHO, BOX2D, velocities=v, bonds=[(k + 1, k % n + 2) for k in range(n - 1)]
+               + [(n, 1)])
+    harm, bag = tmp_path / "harmonic", tmp_path / "bag"
+    run("bag_chain_harmonic.in", harm, np=ranks, data=tmp_path / "ring.data", bonds=f"bond_coeff 1 {KNA / 2!r} {SPACING!r}")
+    run("bag_chain_harmonic.in", bag, np=ranks, data=tmp_path / "ring.data", bonds=f"bond_coeff 1 0.0 {SPACING!r}",
+        bag=f"fix bag all bag/chain {KN!r} 0.0 chain ids 1 {n} closed")
+    a = [f.sorted_by("id") for f in read_dump(harm / "final.dump")]
+    b = [f.sorted_by("id") for f in read_dump(bag / "final.dump")]
+    x0 = a[0]["x"]
+    moved = np.hypot(a[-1]["x"] - x0, a[-1]["y"] - a[0]["y"]).max()
+    for fa, fb in zip(a, b):
+        dx = max(np.abs(fa[c] - fb[c]).max() for c in ("x", "y"))
+        dv = max(np.abs(fa[c] - fb[c]).max() for c in ("vx", "vy"))
+        print(f"step {fa.step}: max position difference {dx:.2e} m, velocity {dv:.2e} m/s (particles moved up to "
+              f"{moved:.2e} m)")
+        assert dx < 1e-13 and dv < 1e-10
+        assert np.all(fb["omegaz"] == 0.0)
+    assert moved > 1e-3  # a real trajectory, not a resting ring
+
+
+# ---------------------------------------------------------------------------
+# The paper's bag: 180 disks on the stadium outline, moving freely.
+
+def test_bag_split_across_ranks_matches_one_rank(tmp_path):
+    """A bag filled with soil disks thrown at it (contacts on, ~660 particles),
+    drifting across the rank boundaries: 2 and 3 ranks (3 oversubscribed) give
+    the 1-rank tension history and final state to round-off."""
+    data = bag_data(tmp_path / "bag.data", soil=True)
+    thermo, state = {}, {}
+    for np_ in (1, 2, 3):
+        folder = tmp_path / f"np{np_}"
+        run("bag_chain_bag.in", folder, np=np_, data=data, pair=1)
+        thermo[np_] = thermo_blocks(folder)[-1]
+        state[np_] = final_state(folder)
+    t1 = thermo[1]
+    assert t1["bag[3]"][-1] > 1.0  # bonds well stretched: max tension above 1 N
+    for np_ in (2, 3):
+        for key in ("bag[1]", "bag[2]", "bag[3]", "bag[4]", "bag[9]", "bag[14]", "ke", "rot"):
+            err = np.abs(thermo[np_][key] - t1[key]).max() / np.abs(t1[key]).max()
+            assert err < 1e-11, (np_, key, err)
+        dx = max(np.abs(state[np_][c] - state[1][c]).max() for c in ("x", "y"))
+        dw = np.abs(state[np_]["omegaz"] - state[1]["omegaz"]).max()
+        print(f"{np_} ranks: T_mean history within {np.abs(thermo[np_]['bag[1]'] - t1['bag[1]']).max():.1e} N, "
+              f"positions within {dx:.1e} m, spins within {dw:.1e} rad/s")
+        assert dx < 1e-13 and dw < 1e-8
+
+
+def test_bag_conserves_energy(tmp_path, ranks):
+    """Without damping or contacts, kinetic + rotational + bond energy stays
+    constant to O(dt^2) (velocity Verlet), at 1 and 2 ranks: the bond forces and
+    torques derive from the bond energy, across rank boundaries too.  Halving the
+    time step divides the energy error by 4."""
+    data = bag_data(tmp_path / "bag.data")
+    errors = []
+    for dt, steps in ((5e-6, 4000), (2.5e-6, 8000)):
+        folder = tmp_path / f"dt{dt}"
+        run("bag_chain_bag.in", folder, np=ranks, data=data, steps=steps, every=100, dt=dt)
+        t = thermo_blocks(folder)[-1]
+        e = t["ke"] + t["rot"] + t["bag[14]"]
+        errors.append(np.abs(e - e[0]).max() / t["bag[14]"].max())
+        assert t["bag[14]"].max() > 0.1 * (t["ke"][0] - t["ke"].min())
+    print(f"bag energy error (of the largest bond energy): {errors[0]:.2e} at dt = 5e-6 s, {errors[1]:.2e} at "
+          f"2.5e-6 s (ratio {errors[0] / errors[1]:.2f})")
+    assert errors[0] < 1e-4
+    assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_bag_geometry_outputs(tmp_path):
+    """Perimeter, reference perimeter, width, height, shoelace area and centre of
+    the global vector against the same quantities computed from the dumped centres."""
+    data = bag_data(tmp_path / "bag.data")
+    run("bag_chain_bag.in", tmp_path, np=2, data=data, pair=1)
+    t = thermo_blocks(tmp_path)[-1]
+    first, last = [f.sorted_by("id") for f in (read_dump(tmp_path / "final.dump")[0],
+                                               read_dump(tmp_path / "final.dump")[-1])]
+
+    def shape(f):
+        x, y = f["x"], f["y"]
+        seg = np.hypot(np.roll(x, -1) - x, np.roll(y, -1) - y)
+        area = 0.5 * abs(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+        return dict(L=seg.sum(), width=x.max() - x.min(), height=y.max() - y.min(), area=area,
+                    xc=x.mean(), yc=y.mean(), seg=seg)
+
+    s0, s = shape(first), shape(last)
+    want = {"bag[4]": s["L"], "bag[5]": s0["L"], "bag[6]": s["L"] - s0["L"], "bag[7]": s["width"],
+            "bag[8]": s["height"], "bag[9]": s["area"], "bag[10]": s["xc"], "bag[11]": s["yc"]}
+    for key, value in want.items():
+        assert t[key][-1] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+    print(f"bag: L0 = {s0['L']:.6f} m (paper 0.9142), S = {s0['area']:.6f} m^2, B x H = {s0['width']:.4f} x "
+          f"{s0['height']:.4f} m; at the end dL = {s['L'] - s0['L']:.3e} m, area {s['area']:.6f} m^2")
+    # per-bond data: chain order, angle around the centre, tension from the stretch
+    step, rows = local_frames(tmp_path)[-1]
+    assert step == last.step and len(rows["T"]) == 180
+    ids = np.arange(1, 181)
+    assert np.array_equal(rows["id1"], ids) and np.array_equal(rows["id2"], np.roll(ids, -1))
+    xm = 0.5 * (last["x"] + np.roll(last["x"], -1))
+    ym = 0.5 * (last["y"] + np.roll(last["y"], -1))
+    assert np.allclose(rows["x"], xm, rtol=0, atol=1e-15) and np.allclose(rows["y"], ym, rtol=0, atol=1e-15)
+    assert np.allclose(rows["angle"], np.arctan2(ym - s["yc"], xm - s["xc"]), rtol=0, atol=1e-12)
+    assert np.allclose(rows["r"], s["seg"], rtol=1e-14)
+    assert np.allclose(rows["T"], KNA * (s["seg"] - s0["seg"]), rtol=1e-9, atol=1e-9)
+    assert rows["T"].mean() == pytest.approx(t["bag[1]"][-1], rel=1e-12)
+
+
+def test_restart_continues_exactly(tmp_path):
+    """1000 steps, restart, 1000 steps equals 2000 uninterrupted steps: bond state
+    (shear forces, moments, reference lengths) comes from the restart file.  The
+    restart is written at 2 ranks and read at 1 and 2."""
+    data = bag_data(tmp_path / "bag.data")
+    run("bag_chain_bag.in", tmp_path / "full", np=1, data=data, steps=2000)
+    run("bag_chain_bag.in", tmp_path / "half", np=2, data=data, steps=1000, write_restart=1)
+    full = final_state(tmp_path / "full")
+    for np_ in (1, 2):
+        folder = tmp_path / f"cont{np_}"
+        folder.mkdir()
+        (folder / "bag.restart").symlink_to(tmp_path / "half" / "bag.restart")
+        run("bag_chain_bag_restart.in", folder, np=np_, steps=1000)
+        cont = final_state(folder, "final_restarted.dump")
+        assert cont.step == full.step == 2000
+        dx = max(np.abs(cont[c] - full[c]).max() for c in ("x", "y"))
+        dv = max(np.abs(cont[c] - full[c]).max() for c in ("vx", "vy"))
+        dw = np.abs(cont["omegaz"] - full["omegaz"]).max()
+        tf, tc = thermo_blocks(tmp_path / "full")[-1], thermo_blocks(folder)[-1]
+        dt_ = abs(tc["bag[1]"][-1] - tf["bag[1]"][-1])
+        print(f"restart read at {np_} rank(s): positions within {dx:.1e} m, velocities {dv:.1e} m/s, "
+              f"spins {dw:.1e} rad/s, T_mean {dt_:.1e} N")
+        assert dx < 1e-13 and dv < 1e-9 and dw < 1e-7 and dt_ < 1e-9
