@@ -184,7 +184,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
              group->names[igroup] + "'");
     }
   r0_.resize(bonds_.size());
-  std::vector<double> dirs(3 * bonds_.size());
+  std::vector<double> dirs(3 * bonds_.size()), lengths(bonds_.size());
   for (size_t b = 0; b < bonds_.size(); ++b) {
     double d[3];
     for (int k = 0; k < 3; ++k) d[k] = g[7 * bonds_[b].pb + k] - g[7 * bonds_[b].pa + k];
@@ -192,6 +192,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     const double given = chains_[bonds_[b].chain].length;
     r0_[b] = given > 0.0 ? given : r;
+    lengths[b] = r;
     if (!(r > 0.0)) fail(bond_name(b) + ": the two atoms are at the same position");
     const double sign = bonds_[b].lo_first ? 1.0 : -1.0;  // direction from lo to hi
     for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
@@ -209,6 +210,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     std::fill(s, s + kSlot, 0.0);
     s[0] = static_cast<double>(b + 1);
     for (int k = 0; k < 3; ++k) s[8 + k] = dirs[3 * b + k];
+    s[11] = lengths[b];
   }
   comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
   comm_reverse = three_d_ ? 6 : 3;
@@ -460,15 +462,18 @@ void FixBagChain::rebuild_work() {
     if (slot < 0) error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
                                      " has lost its state (internal error)").c_str());
     const int j = local_index(bd.hi);
+    double r = slots_[i][slot * kSlot + 11];  // partner out of reach: its last length
+    if (j >= 0) {
+      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+      min_image(d);
+      r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    }
+    if (r - cut > worst.value) worst = {r - cut, static_cast<int>(b)};
     if (j < 0) {
       missing = std::max(missing, static_cast<int>(b) + 1);
       continue;
     }
     if (j >= nlocal) cross = 1;
-    double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-    min_image(d);
-    const double excess = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) - cut;
-    if (excess > worst.value) worst = {excess, static_cast<int>(b)};
     Work w{};
     w.i = i;
     w.j = j;
@@ -483,11 +488,14 @@ void FixBagChain::rebuild_work() {
   MPI_Allreduce(&worst, &worst_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
   cross_rank_ = maxes_all[1] != 0;
   const std::string raise = "raise the ghost cutoff with 'communicate single cutoff <length> vel yes'";
+  if (worst_all.value > 0.0)
+    fail(bond_name(worst_all.index) + " is " + fmt(worst_all.value + cut) + " m long, longer than the ghost cutoff " +
+         fmt(cut) + " m, so its atoms may not see each other across MPI ranks; " + raise);
   if (maxes_all[0] > 0) {
     const int b = maxes_all[0] - 1;
     fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].hi) +
          " is neither owned nor a ghost on the rank that owns atom " + std::to_string(bonds_[b].lo) +
-         ": it was lost, or the bond is longer than the ghost cutoff " + fmt(cut) + " m; " + raise);
+         " (lost, or too far for the ghost cutoff " + fmt(cut) + " m); " + raise);
   }
   if (sums_all[0] != static_cast<int>(bonds_.size())) {
     std::vector<int> seen(bonds_.size(), 0), seen_all(bonds_.size(), 0);
@@ -496,9 +504,6 @@ void FixBagChain::rebuild_work() {
     const int b = static_cast<int>(std::find(seen_all.begin(), seen_all.end(), 0) - seen_all.begin());
     fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].lo) + " was lost (left the box?)");
   }
-  if (worst_all.value > 0.0)
-    fail(bond_name(worst_all.index) + " is " + fmt(worst_all.value + cut) + " m long, longer than the ghost cutoff " +
-         fmt(cut) + " m, so its atoms may not see each other across MPI ranks; " + raise);
 }
 
 void FixBagChain::setup_pre_force(int) {
@@ -596,6 +601,7 @@ void FixBagChain::bond_loop(double dt) {
       rep = out.report;
     }
     if (rep.broke) s[1] = 1.0;
+    s[11] = rep.length;
     w.flags = (rep.slack ? kFlagSlack : 0) | (rep.broke ? kFlagBroken : 0);
     w.tension = rep.tension;
     w.shear = rep.shear;

@@ -84,8 +84,9 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   static constexpr int kFlagSlack = 1, kFlagBroken = 2;
   // Per-atom state: two slots (an atom is the lower-ID end of at most two bonds):
   // [0] bond index + 1 (0: empty), [1] broken, [2..4] shear force, [5..7]
-  // moment, [8..10] bond direction at the last update (3D).
-  static constexpr int kSlot = 11, kSlots = 2, kPerAtom = kSlot * kSlots;
+  // moment, [8..10] bond direction at the last update (3D), [11] length at the
+  // last update (for the ghost-cutoff message when the partner is out of reach).
+  static constexpr int kSlot = 12, kSlots = 2, kPerAtom = kSlot * kSlots;
 
   std::vector<Chain> chains_;
   std::vector<int> atoms_;  // chain atom IDs, chain after chain, in chain order

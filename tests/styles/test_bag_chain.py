@@ -317,3 +317,164 @@ def test_restart_continues_exactly(tmp_path):
         print(f"restart read at {np_} rank(s): positions within {dx:.1e} m, velocities {dv:.1e} m/s, "
               f"spins {dw:.1e} rad/s, T_mean {dt_:.1e} N")
         assert dx < 1e-13 and dv < 1e-9 and dw < 1e-7 and dt_ < 1e-9
+
+
+# ---------------------------------------------------------------------------
+# Critical time step
+
+def exact_chain_limit(n: int) -> float:
+    """2 / omega_max of a straight 2D chain of n bag disks (DOFs x, y, theta),
+    from its stiffness matrix built here from the bond kinematics: normal spring
+    kn A on the stretch, shear spring ks A on the slip of the bond centre
+    (uB - uA).t - l thA - l thB (l = half the spacing), bending spring kn I on thB - thA."""
+    k = np.zeros((3 * n, 3 * n))
+    l = 0.5 * SPACING
+    for b in range(n - 1):
+        a, c = 3 * b, 3 * b + 3
+        for g, stiff in (({a: -1, c: 1}, KNA), ({a + 1: -1, c + 1: 1, a + 2: -l, c + 2: -l}, KSA),
+                         ({a + 2: -1, c + 2: 1}, KNI)):
+            vec = np.zeros(3 * n)
+            for i, val in g.items():
+                vec[i] = val
+            k += stiff * np.outer(vec, vec)
+    m = np.tile([MASS, MASS, DISK_INERTIA], n)
+    w2 = np.linalg.eigvalsh(k / np.sqrt(np.outer(m, m))).max()
+    return 2 / math.sqrt(w2)
+
+
+def estimate_from_log(result) -> float:
+    line = [l for l in result.output.splitlines() if "critical time step of the bonds" in l][0]
+    return float(line.split("critical time step of the bonds")[1].split()[0])
+
+
+def test_timestep_estimate_against_an_observed_blow_up(tmp_path):
+    """A chain of 6 disks with a tiny random perturbation, run with the check off:
+    bounded at 0.98 of the exact stable limit, blown up at 1.02 of it.  The fix's
+    estimate (block Gershgorin, real masses and inertia) lies below the exact limit."""
+    n = 6
+    exact = exact_chain_limit(n)
+    gen = np.random.default_rng(2)
+    straight_chain(tmp_path / "chain.data", n, velocities=1e-6 * gen.uniform(-1, 1, (n, 2)),
+                   omegas=1e-3 * gen.uniform(-1, 1, n))
+    growth, estimate = {}, None
+    for f in (0.98, 1.02):
+        folder = tmp_path / f"f{f}"
+        res = run("bag_chain_free.in", folder, data=tmp_path / "chain.data", dt=f * exact, steps=45, every=45,
+                  args=f"1e8 1e7 chain ids 1 {n} open dtcheck off")
+        estimate = estimate_from_log(res)
+        a, b = [fr.sorted_by("id") for fr in read_dump(folder / "free.dump")]
+        t = b.step * f * exact
+        growth[f] = np.hypot(b["x"] - a["x"] - t * a["vx"], b["y"] - a["y"] - t * a["vy"]).max()
+    print(f"6-disk chain: exact limit {exact:.6g} s, estimate {estimate:.6g} s ({estimate / exact:.3f} of it); "
+          f"largest departure from the initial drift after 45 steps: {growth[0.98]:.1e} m at 0.98, {growth[1.02]:.1e} m at 1.02 of the limit")
+    assert estimate <= exact and estimate > 0.8 * exact
+    assert growth[0.98] < 1e-8
+    assert growth[1.02] > 1e3 * growth[0.98]
+
+
+@pytest.mark.parametrize("fraction,expect", [(0.4, "none"), (0.7, "warning"), (1.0, "error")])
+def test_timestep_check(tmp_path, ranks, fraction, expect):
+    """dtcheck 0.5 (default): silent below half the limit, a warning above, an
+    error at or above the limit; the messages name the limit and what sets it."""
+    straight_chain(tmp_path / "chain.data", 6)
+    probe = run("bag_chain_free.in", tmp_path / "probe", np=ranks, data=tmp_path / "chain.data", steps=0, dt=1e-9)
+    limit = estimate_from_log(probe)
+    res = run("bag_chain_free.in", tmp_path, np=ranks, check=False, data=tmp_path / "chain.data", steps=1,
+              dt=repr(fraction * limit))
+    warnings = [w for w in res.warnings() if "bag/chain" in w]
+    if expect == "none":
+        assert res.returncode == 0 and not warnings
+    elif expect == "warning":
+        assert res.returncode == 0 and len(warnings) == 1
+        assert "Fix bag/chain bag: the time step" in warnings[0] and "is above 0.5 of the stable limit" in warnings[0]
+        assert "of the bond springs (translation of atom ID" in warnings[0]
+    else:
+        msg = error_message(res)
+        assert "Fix bag/chain bag: the time step" in msg
+        assert "s is at or above the stable limit" in msg and "reduce the time step" in msg
+
+
+# ---------------------------------------------------------------------------
+# Errors: each message names the style, the fix ID, the keyword and the value.
+
+P = "Fix bag/chain bag: "
+CHAIN = "1e8 1e7 chain ids 1 2 open"
+USAGE = "'ids first last closed|open' or 'file path closed|open'"
+ERRORS = [
+    ("1e8", P + "expected 'fix ID group bag/chain kn ks chain ids|file ... [keyword value ...]', got 1 argument(s) "
+            "after the style name"),
+    ("abc 1e7 chain ids 1 2 open", P + "kn must be a number, got 'abc'"),
+    ("0 1e7 chain ids 1 2 open", P + "kn must be > 0, got 0"),
+    ("1e8 -1 chain ids 1 2 open", P + "ks must be >= 0, got -1"),
+    ("1e8 1e7 lambda 1", P + "needs at least one 'chain ids first last closed|open' or 'chain file path closed|open'"),
+    ("1e8 1e7 chain", P + "keyword 'chain' needs " + USAGE),
+    ("1e8 1e7 chain ids 1 2", P + "keyword 'chain' needs " + USAGE),
+    ("1e8 1e7 chain rows 1 2 open", P + "keyword 'chain' needs " + USAGE + ", got 'rows'"),
+    ("1e8 1e7 chain ids 1 x open", P + "chain 1: atom IDs must be integers >= 1, got 'x'"),
+    ("1e8 1e7 chain ids 0 2 open", P + "chain 1: atom IDs must be integers >= 1, got '0'"),
+    ("1e8 1e7 chain ids 1 2 shut", P + "chain 1: expected 'closed' or 'open', got 'shut'"),
+    ("1e8 1e7 chain ids 1 2 closed", P + "chain 1: a closed chain needs at least 3 atoms, got 2"),
+    ("1e8 1e7 chain ids 1 1 open", P + "chain 1: an open chain needs at least 2 atoms, got 1"),
+    (CHAIN + " length", P + "chain 1: 'length' needs a value"),
+    (CHAIN + " length -1", P + "chain 1: length must be > 0, got -1"),
+    (CHAIN + " length abc", P + "chain 1: length must be a number, got 'abc'"),
+    ("1e8 1e7 chain ids 1 3 open", P + "chain 1: atom ID 3 is not in group 'bag'"),
+    ("1e8 1e7 chain ids 1 2 open chain ids 2 1 open",
+     P + "atom ID 2 is in chain 1 and chain 2; a particle may belong to one chain only"),
+    ("1e8 1e7 chain file nofile.txt open", P + "chain 1: cannot read the ID file 'nofile.txt'"),
+    ("1e8 1e7 chain file bad.txt open", P + "chain 1: ID file 'bad.txt', line 2: 'x2' is not a positive integer atom ID"),
+    (CHAIN + " lambda", P + "keyword 'lambda' needs a value"),
+    (CHAIN + " lambda 0", P + "keyword 'lambda' must be > 0, got 0"),
+    (CHAIN + " thickness -1", P + "keyword 'thickness' must be > 0, got -1"),
+    (CHAIN + " tension_only", P + "keyword 'tension_only' needs 'yes' or 'no'"),
+    (CHAIN + " tension_only maybe", P + "keyword 'tension_only' needs 'yes' or 'no', got 'maybe'"),
+    (CHAIN + " strength 1e6", P + "keyword 'strength' needs 'sigma_c tau_c'"),
+    (CHAIN + " strength 1e6 -2", P + "keyword 'strength tau_c' must be > 0, got -2"),
+    (CHAIN + " strength x 1", P + "keyword 'strength sigma_c' must be a number, got 'x'"),
+    (CHAIN + " damping -0.1", P + "keyword 'damping' must be >= 0, got -0.1"),
+    (CHAIN + " damping x", P + "keyword 'damping' must be a number, got 'x'"),
+    (CHAIN + " dtcheck 2", P + "keyword 'dtcheck' needs a fraction in (0,1] or 'off', got '2'"),
+    (CHAIN + " dtcheck", P + "keyword 'dtcheck' needs a fraction in (0,1] or 'off'"),
+    (CHAIN + " local -1", P + "keyword 'local' must be >= 0, got -1"),
+    (CHAIN + " local 1.5", P + "keyword 'local' must be an integer, got '1.5'"),
+    (CHAIN + " foo", P + "unknown keyword 'foo'"),
+]
+
+
+@pytest.mark.parametrize("args,message", ERRORS, ids=[a for a, _ in ERRORS])
+def test_argument_errors(tmp_path, ranks, args, message):
+    (tmp_path / "bad.txt").write_text("# bag\n1 x2\n")
+    res = run("bag_chain_errors.in", tmp_path, np=ranks, check=False, timeout=60, args=args)
+    assert message in error_message(res)
+
+
+SETUP_ERRORS = [
+    (dict(group="all", args="1e8 1e7 chain ids 1 4 open"), P + "chain 1: atom ID 4 does not exist"),
+    (dict(astyle="atomic", props="mass * 1.0"),
+     P + "needs per-atom radius, mass, omega and torque (atom_style granular or sphere)"),
+    (dict(map="atom_modify sort 0 0"),
+     P + "needs atom IDs and an atom map: put 'atom_modify map array' before the box is created"),
+    (dict(dim=3, zbound="f", args=CHAIN + " thickness 1"), P + "keyword 'thickness' applies only in 2D (dimension 2)"),
+    (dict(comm="communicate single cutoff 0.02"),
+     P + "needs the velocities of ghost atoms: add 'communicate single vel yes' before the run"),
+    (dict(extra="run_style respa 2 2"), P + "run_style respa is not supported"),
+    (dict(props="set group all diameter 0.0 density 440"), P + "atom ID 1 of a chain needs radius > 0 and mass > 0"),
+    # no pair style: the ghost cutoff is the neighbor skin, 1 mm
+    (dict(comm="communicate single vel yes"),
+     P + "bond 1 of chain 1 (atoms 1-2) is 0.00508 m long, longer than the ghost cutoff 0.001 m, so its atoms may not "
+         "see each other across MPI ranks; raise the ghost cutoff with 'communicate single cutoff <length> vel yes'"),
+]
+
+
+@pytest.mark.parametrize("variables,message", SETUP_ERRORS, ids=[m.split(": ", 1)[1][:40] for _, m in SETUP_ERRORS])
+def test_setup_errors(tmp_path, ranks, variables, message):
+    res = run("bag_chain_errors.in", tmp_path, np=ranks, check=False, timeout=60, **variables)
+    assert message in error_message(res)
+
+
+def test_error_when_restarted_with_other_chains(tmp_path, ranks):
+    run("bag_chain_errors.in", tmp_path, np=ranks, write_restart=1, group="all", args="1e8 1e7 chain ids 1 3 open",
+        comm="communicate single cutoff 0.1 vel yes")
+    res = run("bag_chain_errors_restart.in", tmp_path, np=ranks, check=False, timeout=60)
+    assert (P + "the chains differ from those stored in the restart file (1 chain(s), 2 bonds): define the fix with "
+                "the same chains as before the restart") in error_message(res)
