@@ -22,12 +22,13 @@ from soilbag.readers import read_dump, read_table
 KNA, KSA, KNI = KN * AREA, KS * AREA, KN * INERTIA
 
 
-def two_disk_run(tmp_path, ranks, steps=100, dt=1e-6, args="1e8 1e7 chain ids 1 2 open", **data):
+def two_disk_run(tmp_path, ranks, steps=100, dt=1e-6, args="1e8 1e7 chain ids 1 2 open", dim=2, zbound="p",
+                 **data):
     """Runs bag_chain_two.in; returns (local rows of the last moved step, final
-    thermo row after the unfrozen run 0)."""
+    thermo row after the unfrozen run 0, all local frames)."""
     tmp_path.mkdir(parents=True, exist_ok=True)
     two_disks(tmp_path / "two.data", **data)
-    run("bag_chain_two.in", tmp_path, np=ranks, steps=steps, dt=dt, args=args)
+    run("bag_chain_two.in", tmp_path, np=ranks, steps=steps, dt=dt, args=args, dim=dim, zbound=zbound)
     frames = local_frames(tmp_path)
     last = [rows for step, rows in frames if step == steps][0]
     final = thermo_blocks(tmp_path)[-1]
@@ -478,3 +479,84 @@ def test_error_when_restarted_with_other_chains(tmp_path, ranks):
     res = run("bag_chain_errors_restart.in", tmp_path, np=ranks, check=False, timeout=60)
     assert (P + "the chains differ from those stored in the restart file (1 chain(s), 2 bonds): define the fix with "
                 "the same chains as before the restart") in error_message(res)
+
+
+# ---------------------------------------------------------------------------
+# Options
+
+@pytest.mark.parametrize("opts,area", [("lambda 0.5", 0.5 * AREA), ("thickness 0.2", 0.2 * AREA)])
+def test_radius_multiplier_and_thickness_scale_the_section(tmp_path, opts, area):
+    """A = 2 lambda min(R) t: the normal force scales with lambda and t."""
+    v, steps, dt = 0.01, 100, 1e-6
+    rows, _, _ = two_disk_run(tmp_path, 1, steps, dt, args=f"1e8 1e7 chain ids 1 2 open {opts}", v2=(v, 0, 0))
+    assert rows["T"][0] == pytest.approx(KN * area * v * steps * dt, rel=1e-9)
+
+
+def test_given_reference_length_prestresses_the_chain(tmp_path):
+    """chain ... length L: a bond at distance r starts with tension kn A (r - L)."""
+    rows, _, _ = two_disk_run(tmp_path, 1, 1, 1e-9, args="1e8 1e7 chain ids 1 2 open length 0.005")
+    assert rows["T"][0] == pytest.approx(KNA * (SPACING - 0.005), rel=1e-9)
+
+
+def test_bond_damping_decay(tmp_path):
+    """Two free disks oscillating along their bond with dashpot ratio beta: the
+    stretch decays by exp(-2 pi beta / sqrt(1 - beta^2)) per period."""
+    beta = 0.05
+    two_disks(tmp_path / "two.data", v2=(0.01, 0, 0))
+    mu = MASS / 2
+    period = 2 * math.pi / (math.sqrt(KNA / mu) * math.sqrt(1 - beta ** 2))
+    dt = period / 400
+    run("bag_chain_free.in", tmp_path, data=tmp_path / "two.data", dt=dt, steps=2000, every=1,
+        args=f"1e8 0 chain ids 1 2 open damping {beta}")
+    frames = [f.sorted_by("id") for f in read_dump(tmp_path / "free.dump")]
+    stretch = np.array([f["x"][1] - f["x"][0] - SPACING for f in frames])
+    inner = (stretch[1:-1] > stretch[:-2]) & (stretch[1:-1] >= stretch[2:])
+    peaks = stretch[1:-1][inner]
+    ratios = peaks[1:] / peaks[:-1]
+    want = math.exp(-2 * math.pi * beta / math.sqrt(1 - beta ** 2))
+    err = np.abs(ratios / want - 1).max()
+    print(f"bond damping beta = {beta}: peak ratio {ratios.mean():.6f} per period (analytic {want:.6f}), "
+          f"max error {err:.1e}")
+    assert len(peaks) >= 4 and err < 2e-3
+
+
+def test_several_chains_from_ranges_and_files(tmp_path, ranks):
+    """Two chains in one fix (one by ID range, one from an ID file): per-chain
+    blocks of the global vector after the fix-wide one; the fix-wide block sums
+    lengths, areas and counts and takes the tension extremes over both."""
+    a = stadium(60, 0.02, 0.05, centre=(-0.1, 0.0))
+    b = stadium(40, 0.015, 0.03, centre=(0.1, 0.02))
+    x = np.vstack([a, b])
+    gen = np.random.default_rng(8)
+    write_data(tmp_path / "two_bags.data", x, D, RHO, BOX2D, velocities=0.05 * gen.uniform(-1, 1, (100, 2)))
+    ids = "\n".join(str(i) for i in range(61, 101))
+    (tmp_path / "bag2.ids").write_text(f"# second bag, in order\n{ids}\n")
+    run("bag_chain_free.in", tmp_path, np=ranks, data=tmp_path / "two_bags.data", steps=200, every=200, dt=5e-6,
+        args="1e8 1e7 chain ids 1 60 closed chain file bag2.ids closed",
+        extra="thermo_style custom step " + " ".join(f"f_bag[{k}]" for k in range(1, 43)))
+    t = {k: v[-1] for k, v in thermo_blocks(tmp_path)[-1].items()}
+    v = lambda block, k: t[f"bag[{14 * block + k}]"]
+    frame = read_dump(tmp_path / "free.dump")[-1].sorted_by("id")
+    for block, sl in ((1, slice(0, 60)), (2, slice(60, 100))):
+        px, py = frame["x"][sl], frame["y"][sl]
+        length = np.hypot(np.roll(px, -1) - px, np.roll(py, -1) - py).sum()
+        assert v(block, 4) == pytest.approx(length, rel=1e-12)
+        assert v(block, 10) == pytest.approx(px.mean(), rel=1e-12)
+    assert v(0, 4) == pytest.approx(v(1, 4) + v(2, 4), rel=1e-14)
+    assert v(0, 9) == pytest.approx(v(1, 9) + v(2, 9), rel=1e-14)
+    assert v(0, 3) == max(v(1, 3), v(2, 3)) and v(0, 2) == min(v(1, 2), v(2, 2))
+    assert v(0, 1) == pytest.approx((60 * v(1, 1) + 40 * v(2, 1)) / 100, rel=1e-12)
+    assert v(0, 7) == pytest.approx(frame["x"].max() - frame["x"].min(), rel=1e-12)
+    assert v(0, 14) == pytest.approx(v(1, 14) + v(2, 14), rel=1e-12)
+
+
+def test_three_d_spheres_pulled_apart(tmp_path, ranks):
+    """3D: A = pi R^2, so the normal force is kn pi R^2 delta."""
+    v, steps, dt = 0.01, 100, 1e-6
+    box = ((-0.1, 0.1), (-0.1, 0.1), (-0.1, 0.1))
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, v2=(0, 0, v), offset=(0, 0, SPACING), box=box,
+                               origin=(0.0, 0.0, -0.5 * SPACING), dim=3, zbound="f")
+    want = KN * math.pi * R * R * v * steps * dt
+    print(f"3D: T = {rows['T'][0]:.12g} N (kn pi R^2 delta = {want:.12g})")
+    assert rows["T"][0] == pytest.approx(want, rel=1e-9)
+    assert th["fz1"] == pytest.approx(want, rel=1e-9) and th["fz2"] == pytest.approx(-want, rel=1e-9)
