@@ -42,15 +42,6 @@ void rotate_about(const double *n, double phi, double *v) {
 
 }  // namespace
 
-BondSection bond_section_2d(double ra, double rb, double lambda, double thickness) {
-  BondSection s;
-  s.radius = lambda * std::min(ra, rb);
-  s.area = 2.0 * s.radius * thickness;
-  s.inertia = 2.0 / 3.0 * s.radius * s.radius * s.radius * thickness;
-  s.polar = 0.0;
-  return s;
-}
-
 BondSection bond_section_3d(double ra, double rb, double lambda) {
   BondSection s;
   s.radius = lambda * std::min(ra, rb);
@@ -132,8 +123,7 @@ void bond_elastic_3d(const BondLaw &law, const BondSection &s, double r0, const 
   rep.tension = fn;
   rep.shear = fs_abs;
   rep.moment = std::sqrt(dot(st.m, st.m));
-  rep.energy = 0.5 * (fn * fn / kna + ms_abs * ms_abs / kni) + (ksa > 0.0 ? 0.5 * fs_abs * fs_abs / ksa : 0.0) +
-               (ksj > 0.0 ? 0.5 * mn * mn / ksj : 0.0);
+  rep.twist = mn;
   double nfs[3];
   cross(n, st.fs, nfs);
   for (int i = 0; i < 3; ++i) {

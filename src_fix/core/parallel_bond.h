@@ -43,7 +43,14 @@ struct BondSection {
   double radius = 0.0, area = 0.0, inertia = 0.0, polar = 0.0;
 };
 
-BondSection bond_section_2d(double ra, double rb, double lambda, double thickness);
+inline BondSection bond_section_2d(double ra, double rb, double lambda, double thickness) {
+  BondSection s;
+  s.radius = lambda * (ra < rb ? ra : rb);
+  s.area = 2.0 * s.radius * thickness;
+  s.inertia = (2.0 / 3.0) * s.radius * s.radius * s.radius * thickness;
+  return s;
+}
+
 BondSection bond_section_3d(double ra, double rb, double lambda);
 
 /// Material of a bond.
@@ -78,11 +85,24 @@ struct BondReport {
   double tension = 0.0;  ///< elastic normal force F_n, tension positive (N)
   double shear = 0.0;    ///< elastic shear force on A (2D: along t = z x n; 3D: |F_s|) (N)
   double moment = 0.0;   ///< elastic moment on A (2D: about +z; 3D: |M|) (N m)
+  double twist = 0.0;    ///< 3D: twisting part M.n of the moment (N m); 0 in 2D
   double length = 0.0;   ///< centre distance r (m)
-  double energy = 0.0;   ///< elastic energy stored in the springs (J)
   bool slack = false;    ///< tension-only bond with r < r0: carries nothing
   bool broke = false;    ///< the strength was reached now: the bond is gone
 };
+
+/// Elastic energy stored in a bond's springs (J; J/m in 2D), from its report:
+///   (F_n^2 / kn A + F_s^2 / ks A + M_s^2 / kn I + M_n^2 / ks J) / 2.
+/// Kept out of the step so that the force loop does no work for an output
+/// nobody reads.
+inline double bond_energy(const BondLaw &law, const BondSection &s, const BondReport &rep) {
+  const double kna = law.kn * s.area, ksa = law.ks * s.area, kni = law.kn * s.inertia,
+               ksj = law.ks * s.polar;
+  double e = rep.tension * rep.tension / kna + (rep.moment * rep.moment - rep.twist * rep.twist) / kni;
+  if (ksa > 0.0) e += rep.shear * rep.shear / ksa;
+  if (ksj > 0.0) e += rep.twist * rep.twist / ksj;
+  return 0.5 * e;
+}
 
 // ---------------------------------------------------------------------------
 // 2D: particles move in the xy plane, rotate about z.
@@ -143,7 +163,6 @@ inline void bond_elastic_2d(const BondLaw &law, const BondSection &s, double r0,
   rep.tension = fn;
   rep.shear = st.fs;
   rep.moment = st.m;
-  rep.energy = 0.5 * (fn * fn / kna + st.m * st.m / kni) + (ksa > 0.0 ? 0.5 * st.fs * st.fs / ksa : 0.0);
   const double tx = -ny, ty = nx;
   out.fx = fn * nx + st.fs * tx;
   out.fy = fn * ny + st.fs * ty;

@@ -549,7 +549,7 @@ void FixBagChain::bond_loop(double dt) {
     w.flags = 0;
     if (s[1] != 0.0) {
       w.flags = kFlagBroken;
-      w.tension = w.shear = w.moment = w.energy = w.f[0] = w.f[1] = w.f[2] = 0.0;
+      w.tension = w.shear = w.moment = w.twist = w.f[0] = w.f[1] = w.f[2] = 0.0;
       continue;
     }
     const double ra = radius[i], rb = radius[j];
@@ -606,7 +606,7 @@ void FixBagChain::bond_loop(double dt) {
     w.tension = rep.tension;
     w.shear = rep.shear;
     w.moment = rep.moment;
-    w.energy = rep.energy;
+    w.twist = rep.twist;
     for (int k = 0; k < 3; ++k) {
       w.f[k] = fa[k];
       f[i][k] += fa[k];
@@ -667,10 +667,18 @@ void FixBagChain::ensure_stats() {
   if (stats_valid_) return;
   const int nb = static_cast<int>(bonds_.size());
   std::vector<double> mine(4 * nb, 0.0), all(4 * nb, 0.0);
+  const double *radius = atom->radius;
   for (const Work &w : work_) {
     double *p = &mine[4 * w.bond];
+    core::BondReport rep;
+    rep.tension = w.tension;
+    rep.shear = w.shear;
+    rep.moment = w.moment;
+    rep.twist = w.twist;
+    const double ra = radius[w.i], rb = radius[w.j];
     p[0] = w.tension;
-    p[1] = w.energy;
+    p[1] = core::bond_energy(law_, three_d_ ? core::bond_section_3d(ra, rb, lambda_)
+                                            : core::bond_section_2d(ra, rb, lambda_, thickness_), rep);
     p[2] = (w.flags & kFlagBroken) ? 1.0 : 0.0;
     p[3] = (w.flags & kFlagSlack) ? 1.0 : 0.0;
   }

@@ -78,7 +78,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   struct Work {
     int i, j, slot, bond;
     double f[3];
-    double tension, shear, moment, energy;
+    double tension, shear, moment, twist;
     int flags;  // kFlagSlack, kFlagBroken
   };
   static constexpr int kFlagSlack = 1, kFlagBroken = 2;

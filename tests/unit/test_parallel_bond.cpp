@@ -61,7 +61,7 @@ TEST(ParallelBond, PulledApartGivesKnADelta) {
   EXPECT_NEAR(out.fy, f * std::sin(angle), 1e-12);
   EXPECT_EQ(out.ta, 0.0);
   EXPECT_EQ(out.tb, 0.0);
-  EXPECT_NEAR(out.report.energy, 0.5 * kKn * s.area * delta * delta, 1e-18);
+  EXPECT_NEAR(bond_energy(law, s, out.report), 0.5 * kKn * s.area * delta * delta, 1e-18);
 }
 
 TEST(ParallelBond, ShearIncrementIsKsATimesDisplacement) {
@@ -499,7 +499,7 @@ TEST(ParallelBond, FreeChainConservesEnergy) {
       const BondForce2D f = bond_step_2d(law, s, kSpacing, q, step, nullptr, st[b]);
       a.fx += f.fx, a.fy += f.fy, a.t += f.ta;
       c.fx -= f.fx, c.fy -= f.fy, c.t += f.tb;
-      ebond += f.report.energy;
+      ebond += bond_energy(law, s, f.report);
     }
   };
   auto energy = [&] {
