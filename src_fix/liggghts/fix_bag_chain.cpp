@@ -1,15 +1,16 @@
 /* fix bag/chain: chains of parallel-bonded particles for LIGGGHTS 3.8.
 
-   MPI design.  Each bond is computed by the rank that owns its atom of lower ID
-   (A), with B its partner (owned or ghost): the arithmetic is the same whichever
-   rank does it, so the result does not depend on the decomposition.  The bond's
-   state (shear force, moment, direction, broken flag) lives in per-atom slots of
-   A and migrates with it (grow/copy/pack_exchange/restart callbacks); the
-   reference lengths are global (every rank holds all, they never change).
-   Granular decks run with `newton off`, so the engine does not sum forces on
-   ghost atoms back to their owners: the force and torque on a ghost B go into a
-   private buffer that this fix's own reverse communication sends home, and only
-   on runs where some bond actually spans two ranks (decided at every reneighbour).
+   MPI design.  Each bond is computed from identical data by every rank that owns
+   one of its atoms, always with A the atom of lower ID and B the other, so the
+   arithmetic (and its result, to the last bit) does not depend on which rank
+   computes it; each rank applies the force and torque to the atoms it owns.  A
+   bond inside one rank is computed once, a bond spanning two ranks on both, and
+   no force ever has to be sent back to the owner of a ghost atom (granular decks
+   run with `newton off`, where the engine would not do it).  The bond's state
+   (shear force, moment, direction, broken flag) lives in per-atom slots of both
+   its atoms, identical copies that migrate with them (grow/copy/exchange/restart
+   callbacks); the reference lengths are global (every rank holds all, they never
+   change).  Outputs count each bond once, on the rank owning its lower-ID atom.
    Bond forces are added in pre_force(), before the pair forces and before every
    post_force fix, so fixes such as damping/cundall always see them.  */
 
@@ -65,8 +66,9 @@ enum Entry {
 
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0),
-      three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0), cross_rank_(false),
-      rbuf_(nullptr), rbuf_nmax_(0), stats_valid_(false), dt_limit_(kInf), local_rows_max_(0) {
+      three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
+      periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
+      dt_limit_(kInf), local_rows_max_(0) {
   const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
   if (narg < 6)
     fail("expected 'fix ID group bag/chain kn ks chain ids|file ... [keyword value ...]', got " +
@@ -198,22 +200,22 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
   }
 
-  // state slots, initialised on the owner of each bond's lower-ID atom
+  // state slots, initialised on the owners of both atoms of each bond
   grow_arrays(atom->nmax);
   atom->add_callback(0);  // grow/copy/exchange
   atom->add_callback(1);  // restart
   for (int i = 0; i < atom->nlocal; ++i) set_arrays(i);
-  for (size_t b = 0; b < bonds_.size(); ++b) {
-    const int i = local_index(bonds_[b].lo);
-    if (i < 0 || i >= atom->nlocal) continue;
-    double *s = slots_[i][0] == 0.0 ? slots_[i] : slots_[i] + kSlot;
-    std::fill(s, s + kSlot, 0.0);
-    s[0] = static_cast<double>(b + 1);
-    for (int k = 0; k < 3; ++k) s[8 + k] = dirs[3 * b + k];
-    s[11] = lengths[b];
-  }
+  for (size_t b = 0; b < bonds_.size(); ++b)
+    for (int tag : {bonds_[b].lo, bonds_[b].hi}) {
+      const int i = local_index(tag);
+      if (i < 0 || i >= atom->nlocal) continue;
+      double *s = slots_[i][kIndex] == 0.0 ? slots_[i] : slots_[i] + kSlot;
+      std::fill(s, s + kSlot, 0.0);
+      s[kIndex] = static_cast<double>(b + 1);
+      for (int k = 0; k < 3; ++k) s[kDir3D + k] = dirs[3 * b + k];
+      s[kLastLength] = lengths[b];
+    }
   comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
-  comm_reverse = three_d_ ? 6 : 3;
 
   scalar_flag = 1;
   vector_flag = 1;
@@ -236,7 +238,6 @@ FixBagChain::~FixBagChain() {
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
   memory->destroy(slots_);
-  memory->destroy(rbuf_);
   if (array_local) memory->destroy(array_local);
 }
 
@@ -318,6 +319,13 @@ int FixBagChain::local_index(int tag) const {
   return atom->map(tag);
 }
 
+// Slot of owned atom i that holds bond `bond`, -1 if none.
+int FixBagChain::find_slot(int i, int bond) const {
+  for (int s = 0; s < kSlots; ++s)
+    if (slots_[i][s * kSlot + kIndex] == static_cast<double>(bond + 1)) return s;
+  return -1;
+}
+
 // Per chain atom, summed over ranks: x y z radius mass owned ingroup.
 std::vector<double> FixBagChain::gather_atoms() const {
   const int n = static_cast<int>(atoms_.size());
@@ -339,7 +347,7 @@ std::vector<double> FixBagChain::gather_atoms() const {
 }
 
 void FixBagChain::min_image(double *d) const {
-  if (domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)) domain->minimum_image(d);
+  if (periodic_) domain->minimum_image(d);
 }
 
 // Contiguous centres of one chain (x y z per atom) from gathered data: each
@@ -438,71 +446,74 @@ void FixBagChain::check_timestep() {
 
 // The list of bonds this rank computes; valid until the next exchange of atoms,
 // so rebuilt in setup and on every reneighbouring step.  Also the place where
-// the decomposition is checked, collectively: every bond found once, partners
-// present, bonds shorter than the ghost cutoff.
+// the decomposition is checked, collectively: every chain atom owned somewhere,
+// partners present, bonds shorter than the ghost cutoff.
 void FixBagChain::rebuild_work() {
   work_.clear();
   const int nlocal = atom->nlocal;
   double **x = atom->x;
   double cut = comm->cutghost[0];
   for (int k = 1; k < domain->dimension; ++k) cut = std::min(cut, comm->cutghost[k]);
-  int count = 0, missing = 0, cross = 0;
+  int owned = 0, missing = 0;
   struct {
     double value;
     int index;
   } worst{-kInf, -1}, worst_all;
   for (size_t b = 0; b < bonds_.size(); ++b) {
     const Bond &bd = bonds_[b];
-    const int i = local_index(bd.lo);
-    if (i < 0 || i >= nlocal) continue;
-    ++count;
-    int slot = -1;
-    for (int s = 0; s < kSlots; ++s)
-      if (slots_[i][s * kSlot] == static_cast<double>(b + 1)) slot = s;
-    if (slot < 0) error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
-                                     " has lost its state (internal error)").c_str());
-    const int j = local_index(bd.hi);
-    double r = slots_[i][slot * kSlot + 11];  // partner out of reach: its last length
-    if (j >= 0) {
+    const int i = local_index(bd.lo), j = local_index(bd.hi);
+    const bool own_i = i >= 0 && i < nlocal, own_j = j >= 0 && j < nlocal;
+    if (!own_i && !own_j) continue;
+    owned += own_i + own_j;
+    const int slot_i = own_i ? find_slot(i, b) : -1, slot_j = own_j ? find_slot(j, b) : -1;
+    if ((own_i && slot_i < 0) || (own_j && slot_j < 0))
+      error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
+                         " has lost its state (internal error)").c_str());
+    double r;
+    if (i >= 0 && j >= 0) {
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       min_image(d);
       r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    } else {  // the partner is out of reach: judge by the length at the last update
+      r = own_i ? slots_[i][slot_i * kSlot + kLastLength] : slots_[j][slot_j * kSlot + kLastLength];
     }
     if (r - cut > worst.value) worst = {r - cut, static_cast<int>(b)};
-    if (j < 0) {
+    if (i < 0 || j < 0) {
       missing = std::max(missing, static_cast<int>(b) + 1);
       continue;
     }
-    if (j >= nlocal) cross = 1;
     Work w{};
     w.i = i;
     w.j = j;
-    w.slot = slot;
+    w.slot_i = slot_i;
+    w.slot_j = slot_j;
     w.bond = static_cast<int>(b);
     work_.push_back(w);
   }
-  int sums[1] = {count}, sums_all[1];
-  int maxes[2] = {missing, cross}, maxes_all[2];
-  MPI_Allreduce(sums, sums_all, 1, MPI_INT, MPI_SUM, world);
-  MPI_Allreduce(maxes, maxes_all, 2, MPI_INT, MPI_MAX, world);
+  int owned_all = 0, missing_all = 0;
+  MPI_Allreduce(&owned, &owned_all, 1, MPI_INT, MPI_SUM, world);
+  MPI_Allreduce(&missing, &missing_all, 1, MPI_INT, MPI_MAX, world);
   MPI_Allreduce(&worst, &worst_all, 1, MPI_DOUBLE_INT, MPI_MAXLOC, world);
-  cross_rank_ = maxes_all[1] != 0;
   const std::string raise = "raise the ghost cutoff with 'communicate single cutoff <length> vel yes'";
   if (worst_all.value > 0.0)
     fail(bond_name(worst_all.index) + " is " + fmt(worst_all.value + cut) + " m long, longer than the ghost cutoff " +
          fmt(cut) + " m, so its atoms may not see each other across MPI ranks; " + raise);
-  if (maxes_all[0] > 0) {
-    const int b = maxes_all[0] - 1;
-    fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].hi) +
-         " is neither owned nor a ghost on the rank that owns atom " + std::to_string(bonds_[b].lo) +
-         " (lost, or too far for the ghost cutoff " + fmt(cut) + " m); " + raise);
+  if (missing_all > 0) {
+    const int b = missing_all - 1;
+    fail(bond_name(b) + ": the ranks owning atoms " + std::to_string(bonds_[b].lo) + " and " +
+         std::to_string(bonds_[b].hi) + " do not both see them (an atom was lost, or the bond is too long for the "
+         "ghost cutoff " + fmt(cut) + " m); " + raise);
   }
-  if (sums_all[0] != static_cast<int>(bonds_.size())) {
-    std::vector<int> seen(bonds_.size(), 0), seen_all(bonds_.size(), 0);
-    for (const Work &w : work_) seen[w.bond] = 1;
+  if (owned_all != 2 * static_cast<int>(bonds_.size())) {
+    // some chain atom has no owner: name the first
+    std::vector<int> seen(atoms_.size(), 0), seen_all(atoms_.size(), 0);
+    for (size_t k = 0; k < atoms_.size(); ++k) {
+      const int i = local_index(atoms_[k]);
+      seen[k] = i >= 0 && i < nlocal;
+    }
     MPI_Allreduce(seen.data(), seen_all.data(), static_cast<int>(seen.size()), MPI_INT, MPI_MAX, world);
-    const int b = static_cast<int>(std::find(seen_all.begin(), seen_all.end(), 0) - seen_all.begin());
-    fail(bond_name(b) + ": atom " + std::to_string(bonds_[b].lo) + " was lost (left the box?)");
+    const size_t k = std::find(seen_all.begin(), seen_all.end(), 0) - seen_all.begin();
+    fail("atom ID " + std::to_string(k < atoms_.size() ? atoms_[k] : 0) + " of a chain was lost (left the box?)");
   }
 }
 
@@ -518,145 +529,105 @@ void FixBagChain::pre_force(int) {
 
 void FixBagChain::compute_bonds(double dt) {
   stats_valid_ = false;
-  if (cross_rank_) {
-    if (atom->nmax > rbuf_nmax_) {
-      rbuf_nmax_ = atom->nmax;
-      memory->destroy(rbuf_);
-      memory->create(rbuf_, rbuf_nmax_, comm_reverse, "bag/chain:rbuf");
-    }
-    const int nall = atom->nlocal + atom->nghost;
-    for (int i = atom->nlocal; i < nall; ++i) std::fill(rbuf_[i], rbuf_[i] + comm_reverse, 0.0);
-  }
   if (three_d_) bond_loop<true>(dt);
   else bond_loop<false>(dt);
-  if (cross_rank_) comm->reverse_comm_fix(this);
   if (local_every_ > 0 && update->ntimestep % local_every_ == 0) fill_local();
 }
 
 template <bool ThreeD>
 void FixBagChain::bond_loop(double dt) {
-  const int nlocal = atom->nlocal;
-  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  // per-atom arrays are contiguous blocks (Memory::create and grow): flat indexing
+  const double *x = atom->x[0], *v = atom->v[0], *omega = atom->omega[0];
+  double *f = atom->f[0], *torque = atom->torque[0];
+  const int last = atom->nlocal + atom->nghost - 1;
+  if (last > 0 && (atom->x[last] != x + 3 * last || atom->v[last] != v + 3 * last ||
+                   atom->omega[last] != omega + 3 * last || atom->f[last] != f + 3 * last ||
+                   atom->torque[last] != torque + 3 * last))
+    error->one(FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
-  const int *tag = atom->tag;
   const bool damped = law_.beta > 0.0;
   const double c_inertia = inertia_factor(ThreeD);
   for (Work &w : work_) {
     const int i = w.i, j = w.j;
-    double *s = slots_[i] + w.slot * kSlot;
-    if (tag[i] != bonds_[w.bond].lo)
-      error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": stale bond list (internal error)").c_str());
+    // the owned copies of the state are identical: read one, write both
+    double *s = w.slot_i >= 0 ? slots_[i] + w.slot_i * kSlot : slots_[j] + w.slot_j * kSlot;
+    double *twin = (w.slot_i >= 0 && w.slot_j >= 0) ? slots_[j] + w.slot_j * kSlot : nullptr;
     w.flags = 0;
-    if (s[1] != 0.0) {
+    if (s[kBrokenFlag] != 0.0) {
       w.flags = kFlagBroken;
       w.tension = w.shear = w.moment = w.twist = w.f[0] = w.f[1] = w.f[2] = 0.0;
       continue;
     }
     const double ra = radius[i], rb = radius[j];
-    core::BondSection sec = ThreeD ? core::bond_section_3d(ra, rb, lambda_)
-                                   : core::bond_section_2d(ra, rb, lambda_, thickness_);
+    const core::BondSection sec = ThreeD ? core::bond_section_3d(ra, rb, lambda_)
+                                         : core::bond_section_2d(ra, rb, lambda_, thickness_);
     core::BondDashpots dp;
     if (damped)
       dp = core::bond_dashpots(law_, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
                                c_inertia * rmass[j] * rb * rb);
-    double fa[3] = {0.0, 0.0, 0.0}, ta[3] = {0.0, 0.0, 0.0}, tb[3] = {0.0, 0.0, 0.0};
+    const double *xi = x + 3 * i, *xj = x + 3 * j, *vi = v + 3 * i, *vj = v + 3 * j;
+    const double *wi = omega + 3 * i, *wj = omega + 3 * j;
+    double *fi = f + 3 * i, *fj = f + 3 * j, *ti = torque + 3 * i, *tj = torque + 3 * j;
     core::BondReport rep;
     if (ThreeD) {
       core::BondMotion3D q;
       for (int k = 0; k < 3; ++k) {
-        q.d[k] = x[j][k] - x[i][k];
-        q.v[k] = v[j][k] - v[i][k];
-        q.wa[k] = omega[i][k];
-        q.wb[k] = omega[j][k];
+        q.d[k] = xj[k] - xi[k];
+        q.v[k] = vj[k] - vi[k];
+        q.wa[k] = wi[k];
+        q.wb[k] = wj[k];
       }
       min_image(q.d);
       q.ra = ra;
       q.rb = rb;
       core::BondState3D st;
-      for (int k = 0; k < 3; ++k) st.fs[k] = s[2 + k], st.m[k] = s[5 + k], st.n[k] = s[8 + k];
+      for (int k = 0; k < 3; ++k) st.fs[k] = s[kShear3D + k], st.m[k] = s[kMoment3D + k], st.n[k] = s[kDir3D + k];
       const core::BondForce3D out = core::bond_step_3d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
-      for (int k = 0; k < 3; ++k) s[2 + k] = st.fs[k], s[5 + k] = st.m[k], s[8 + k] = st.n[k];
-      for (int k = 0; k < 3; ++k) fa[k] = out.f[k], ta[k] = out.ta[k], tb[k] = out.tb[k];
+      for (int k = 0; k < 3; ++k) s[kShear3D + k] = st.fs[k], s[kMoment3D + k] = st.m[k], s[kDir3D + k] = st.n[k];
       rep = out.report;
+      s[kBrokenFlag] = rep.broke ? 1.0 : 0.0;
+      s[kLastLength] = rep.length;
+      if (twin) std::memcpy(twin + 1, s + 1, (kSlot - 1) * sizeof(double));
+      for (int k = 0; k < 3; ++k) w.f[k] = out.f[k];
+      if (w.slot_i >= 0)
+        for (int k = 0; k < 3; ++k) fi[k] += out.f[k], ti[k] += out.ta[k];
+      if (w.slot_j >= 0)
+        for (int k = 0; k < 3; ++k) fj[k] -= out.f[k], tj[k] += out.tb[k];
     } else {
       core::BondMotion2D q;
-      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], 0.0};
-      min_image(d);
-      q.dx = d[0];
-      q.dy = d[1];
-      q.vx = v[j][0] - v[i][0];
-      q.vy = v[j][1] - v[i][1];
-      q.wa = omega[i][2];
-      q.wb = omega[j][2];
+      q.dx = xj[0] - xi[0];
+      q.dy = xj[1] - xi[1];
+      if (periodic_) {
+        double d[3] = {q.dx, q.dy, 0.0};
+        domain->minimum_image(d);
+        q.dx = d[0];
+        q.dy = d[1];
+      }
+      q.vx = vj[0] - vi[0];
+      q.vy = vj[1] - vi[1];
+      q.wa = wi[2];
+      q.wb = wj[2];
       q.ra = ra;
       q.rb = rb;
-      core::BondState2D st{s[2], s[5]};
+      core::BondState2D st{s[kShear2D], s[kMoment2D]};
       const core::BondForce2D out = core::bond_step_2d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
-      s[2] = st.fs;
-      s[5] = st.m;
-      fa[0] = out.fx;
-      fa[1] = out.fy;
-      ta[2] = out.ta;
-      tb[2] = out.tb;
       rep = out.report;
+      s[kBrokenFlag] = rep.broke ? 1.0 : 0.0;
+      s[kLastLength] = rep.length;
+      s[kShear2D] = st.fs;
+      s[kMoment2D] = st.m;
+      if (twin) std::copy(s + kBrokenFlag, s + kMoment2D + 1, twin + kBrokenFlag);
+      w.f[0] = out.fx;
+      w.f[1] = out.fy;
+      w.f[2] = 0.0;
+      if (w.slot_i >= 0) fi[0] += out.fx, fi[1] += out.fy, ti[2] += out.ta;
+      if (w.slot_j >= 0) fj[0] -= out.fx, fj[1] -= out.fy, tj[2] += out.tb;
     }
-    if (rep.broke) s[1] = 1.0;
-    s[11] = rep.length;
     w.flags = (rep.slack ? kFlagSlack : 0) | (rep.broke ? kFlagBroken : 0);
     w.tension = rep.tension;
     w.shear = rep.shear;
     w.moment = rep.moment;
     w.twist = rep.twist;
-    for (int k = 0; k < 3; ++k) {
-      w.f[k] = fa[k];
-      f[i][k] += fa[k];
-      torque[i][k] += ta[k];
-    }
-    if (j < nlocal) {
-      for (int k = 0; k < 3; ++k) {
-        f[j][k] -= fa[k];
-        torque[j][k] += tb[k];
-      }
-    } else if (ThreeD) {
-      for (int k = 0; k < 3; ++k) {
-        rbuf_[j][k] -= fa[k];
-        rbuf_[j][3 + k] += tb[k];
-      }
-    } else {
-      rbuf_[j][0] -= fa[0];
-      rbuf_[j][1] -= fa[1];
-      rbuf_[j][2] += tb[2];
-    }
-  }
-}
-
-/* ---------------------------------------------------------------------- */
-
-int FixBagChain::pack_reverse_comm(int n, int first, double *buf) {
-  int m = 0;
-  for (int i = first; i < first + n; ++i)
-    for (int k = 0; k < comm_reverse; ++k) buf[m++] = rbuf_[i][k];
-  return comm_reverse;
-}
-
-void FixBagChain::unpack_reverse_comm(int n, int *list, double *buf) {
-  const int nlocal = atom->nlocal;
-  double **f = atom->f, **torque = atom->torque;
-  int m = 0;
-  for (int k = 0; k < n; ++k) {
-    const int j = list[k];
-    if (j < nlocal) {
-      if (three_d_) {
-        for (int c = 0; c < 3; ++c) f[j][c] += buf[m + c], torque[j][c] += buf[m + 3 + c];
-      } else {
-        f[j][0] += buf[m];
-        f[j][1] += buf[m + 1];
-        torque[j][2] += buf[m + 2];
-      }
-    } else {
-      for (int c = 0; c < comm_reverse; ++c) rbuf_[j][c] += buf[m + c];
-    }
-    m += comm_reverse;
   }
 }
 
@@ -669,6 +640,7 @@ void FixBagChain::ensure_stats() {
   std::vector<double> mine(4 * nb, 0.0), all(4 * nb, 0.0);
   const double *radius = atom->radius;
   for (const Work &w : work_) {
+    if (!w.reports()) continue;
     double *p = &mine[4 * w.bond];
     core::BondReport rep;
     rep.tension = w.tension;
@@ -781,7 +753,7 @@ std::vector<int> FixBagChain::chain_ids(int c) const {
 // Per-bond rows of this rank's bonds (collective: needs the chain centres).
 void FixBagChain::fill_local() {
   ensure_stats();
-  const int rows = static_cast<int>(work_.size());
+  const int rows = static_cast<int>(std::count_if(work_.begin(), work_.end(), [](const Work &w) { return w.reports(); }));
   if (rows > local_rows_max_) {
     local_rows_max_ = rows;
     memory->destroy(array_local);
@@ -789,14 +761,15 @@ void FixBagChain::fill_local() {
   }
   size_local_rows = rows;
   double **x = atom->x;
-  for (int r = 0; r < rows; ++r) {
-    const Work &w = work_[r];
+  int r = 0;
+  for (const Work &w : work_) {
+    if (!w.reports()) continue;
     const Bond &b = bonds_[w.bond];
     double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
     min_image(d);
     const double mid[3] = {x[w.i][0] + 0.5 * d[0], x[w.i][1] + 0.5 * d[1], x[w.i][2] + 0.5 * d[2]};
     const double *centre = &vector_[chain_count() > 1 ? kBlock * (b.chain + 1) : 0];
-    double *row = array_local[r];
+    double *row = array_local[r++];
     row[0] = w.bond + 1;
     row[1] = b.chain + 1;
     row[2] = atoms_[b.pa];
@@ -819,7 +792,7 @@ void FixBagChain::for_each_interaction(const std::function<void(const soilbag::I
   double **x = atom->x;
   const double *radius = atom->radius;
   for (const Work &w : work_) {
-    if (w.flags) continue;  // broken or slack: no force
+    if (!w.reports() || w.flags) continue;  // reported by another rank; broken or slack: no force
     soilbag::Interaction it;
     it.kind = soilbag::InteractionKind::kBond;
     it.a = w.i;
@@ -863,7 +836,7 @@ int FixBagChain::pack_exchange(int i, double *buf) {
   int m = 1, used = 0;
   for (int s = 0; s < kSlots; ++s) {
     const double *slot = slots_[i] + s * kSlot;
-    if (slot[0] == 0.0) continue;
+    if (slot[kIndex] == 0.0) continue;
     std::memcpy(buf + m, slot, kSlot * sizeof(double));
     m += kSlot;
     ++used;
@@ -895,7 +868,7 @@ void FixBagChain::unpack_restart(int nlocal, int nth) {
 int FixBagChain::size_restart(int i) {
   int used = 0;
   for (int s = 0; s < kSlots; ++s)
-    if (slots_[i][s * kSlot] != 0.0) ++used;
+    if (slots_[i][s * kSlot + kIndex] != 0.0) ++used;
   return 2 + used * kSlot;
 }
 
@@ -932,7 +905,6 @@ void FixBagChain::restart(char *buf) {
 
 double FixBagChain::memory_usage() {
   return static_cast<double>(slots_nmax_) * kPerAtom * sizeof(double) +
-         static_cast<double>(rbuf_nmax_) * comm_reverse * sizeof(double) +
          static_cast<double>(work_.capacity()) * sizeof(Work) +
          static_cast<double>(local_rows_max_) * size_local_cols * sizeof(double);
 }

@@ -44,8 +44,6 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   void unpack_restart(int, int) override;
   int size_restart(int) override;
   int maxsize_restart() override;
-  int pack_reverse_comm(int, int, double *) override;
-  void unpack_reverse_comm(int, int *, double *) override;
   void *extract(const char *, int &) override;
   double memory_usage() override;
 
@@ -74,18 +72,25 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
     int chain;
     bool lo_first;     // lo is the chain-order first atom (pa)
   };
-  // One bond this rank computes: local indices, where its state is, last result.
+  // One bond this rank computes: local indices of its lower-ID atom i and of
+  // its partner j (owned or ghost), their state slots (-1 for a ghost), last result.
   struct Work {
-    int i, j, slot, bond;
+    int i, j, slot_i, slot_j, bond;
     double f[3];
     double tension, shear, moment, twist;
     int flags;  // kFlagSlack, kFlagBroken
+    bool reports() const { return slot_i >= 0; }  // lower-ID atom owned here: this rank reports the bond
   };
   static constexpr int kFlagSlack = 1, kFlagBroken = 2;
-  // Per-atom state: two slots (an atom is the lower-ID end of at most two bonds):
-  // [0] bond index + 1 (0: empty), [1] broken, [2..4] shear force, [5..7]
-  // moment, [8..10] bond direction at the last update (3D), [11] length at the
-  // last update (for the ghost-cutoff message when the partner is out of reach).
+  // Per-atom state: two slots, one per bond of the atom (both atoms of a bond
+  // hold identical copies).  Slot layout (doubles): bond index + 1 (0: empty),
+  // broken flag, centre distance at the last update (for the ghost-cutoff check
+  // when the partner is out of reach), then in 2D the shear force and the moment
+  // (all five in one cache line), in 3D the shear force, moment and bond
+  // direction vectors.
+  static constexpr int kIndex = 0, kBrokenFlag = 1, kLastLength = 2;
+  static constexpr int kShear2D = 3, kMoment2D = 4;
+  static constexpr int kShear3D = 3, kMoment3D = 6, kDir3D = 9;
   static constexpr int kSlot = 12, kSlots = 2, kPerAtom = kSlot * kSlots;
 
   std::vector<Chain> chains_;
@@ -102,9 +107,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   double **slots_;
   int slots_nmax_;
   std::vector<Work> work_;
-  bool cross_rank_;    // some bond has its partner on another rank (reverse comm needed)
-  double **rbuf_;      // forces/torques on ghost partners, sent home by reverse comm
-  int rbuf_nmax_;
+  bool periodic_;      // some periodic dimension in the bond plane: minimum images needed
 
   std::vector<double> vector_;
   bool stats_valid_;
@@ -114,6 +117,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
 
   [[noreturn]] void fail(const std::string &msg) const;
   int local_index(int tag) const;
+  int find_slot(int i, int bond) const;
   void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
   std::vector<double> gather_atoms() const;
   void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
