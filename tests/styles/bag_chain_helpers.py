@@ -21,6 +21,8 @@ MASS = math.pi * R * R * RHO
 DISK_INERTIA = 0.5 * MASS * R * R
 BOX2D = ((-0.3, 0.3), (-0.15, 0.15), (-0.0025, 0.0025))
 
+LIBDIR = Path(__file__).resolve().parents[2] / "decks" / "lib"
+
 LOCAL = ["bond", "chain", "id1", "id2", "x", "y", "z", "angle", "r", "T", "Fs", "M", "broken"]
 
 
@@ -74,7 +76,7 @@ def bag_data(path: Path, drift: float = 2.0, seed: int = 1, soil: bool = False) 
         diam += [0.009] * len(s)
         dens += [2650.0] * len(s)
         types += [2] * len(s)
-    write_data(path, x, diam, dens, BOX2D, types=types, velocities=v, omegas=w, ntypes=2)
+    write_data(path, x, diam, dens, BOX2D, types=types, velocities=v, omegas=w, ntypes=3)
     return path
 
 

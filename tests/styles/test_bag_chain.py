@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, MASS, R, RHO, SPACING, bag_data,
+from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, LIBDIR, MASS, R, RHO, SPACING, bag_data,
                                final_state, local_frames,
                                straight_chain, thermo_blocks, two_disks)
 from conftest import error_message, run
@@ -222,7 +222,7 @@ def test_bag_split_across_ranks_matches_one_rank(tmp_path):
     thermo, state = {}, {}
     for np_ in (1, 2, 3):
         folder = tmp_path / f"np{np_}"
-        run("bag_chain_bag.in", folder, np=np_, data=data, pair=1)
+        run("bag_chain_bag.in", folder, np=np_, data=data, pair=1, libdir=LIBDIR)
         thermo[np_] = thermo_blocks(folder)[-1]
         state[np_] = final_state(folder)
     t1 = thermo[1]
@@ -262,7 +262,7 @@ def test_bag_geometry_outputs(tmp_path):
     """Perimeter, reference perimeter, width, height, shoelace area and centre of
     the global vector against the same quantities computed from the dumped centres."""
     data = bag_data(tmp_path / "bag.data")
-    run("bag_chain_bag.in", tmp_path, np=2, data=data, pair=1)
+    run("bag_chain_bag.in", tmp_path, np=2, data=data, pair=1, libdir=LIBDIR)
     t = thermo_blocks(tmp_path)[-1]
     first, last = [f.sorted_by("id") for f in (read_dump(tmp_path / "final.dump")[0],
                                                read_dump(tmp_path / "final.dump")[-1])]
