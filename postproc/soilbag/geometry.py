@@ -1,0 +1,264 @@
+"""Geometry of 2D soilbags: the bag as a closed chain of disks on a stadium
+(two semicircles joined by straight sides, paper Fig. 2-3), soil disks placed
+inside it, written as a LIGGGHTS data file (atom_style granular).
+
+Conventions (see docs/soilbag_geometry.md):
+* The bag particles' centres lie on the stadium of width B and height H:
+  r0 = H/2, l0 = B - H, perimeter L0 = 2 pi r0 + 2 l0 (paper Eq. 8), enclosed
+  area S0 = pi r0^2 + 2 r0 l0 (Eq. 9).  For the paper B = 0.4 m, H = 0.1 m.
+* n bag particles of diameter d_bag are evenly spaced along L0 (arc length);
+  the default n keeps the paper's spacing ratio L0/(n d_bag) = 1.0158 (180 disks
+  of 5 mm on 0.9142 m).  Atom IDs 1..n in order around the bag, counter-clockwise
+  from the middle of the bottom side; type 1.
+* Soil: `count` disks (type 2), diameters drawn uniformly in [d_min, d_max] and
+  then all scaled by one factor so that their total area fills the bag's inner
+  area (the stadium offset inward by d_bag/2) at the target porosity, the PFC
+  radius-expansion method.  They are placed at `start_scale` times their final
+  size by random sequential addition without overlap (deterministic per seed);
+  the preparation deck grows them to full size inside the bag.
+* Every length in metres; per metre of thickness (2D).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+PAPER_SPACING_RATIO = 0.9142 / (180 * 0.005)  # L0 / (n d_bag) in the paper: 1.0158
+
+
+@dataclass(frozen=True)
+class Stadium:
+    """Two semicircles of radius r0 joined by straight sides of length l0,
+    centred at (xc, yc); the bag particles' centreline."""
+    width: float          # B
+    height: float         # H
+    xc: float = 0.0
+    yc: float = 0.0
+
+    def __post_init__(self):
+        if not (self.width >= self.height > 0):
+            raise ValueError(f"stadium needs B >= H > 0, got B={self.width}, H={self.height}")
+
+    @property
+    def r0(self) -> float:
+        return 0.5 * self.height
+
+    @property
+    def l0(self) -> float:
+        return self.width - self.height
+
+    @property
+    def perimeter(self) -> float:   # Eq. 8
+        return 2 * math.pi * self.r0 + 2 * self.l0
+
+    @property
+    def area(self) -> float:        # Eq. 9
+        return math.pi * self.r0 ** 2 + 2 * self.r0 * self.l0
+
+    def inset(self, d: float) -> "Stadium":
+        """The stadium offset inward by d (same centre)."""
+        return Stadium(self.width - 2 * d, self.height - 2 * d, self.xc, self.yc)
+
+    def point(self, s: float) -> tuple[float, float]:
+        """Point at arc length s (mod L0), counter-clockwise from the middle of the bottom side."""
+        r, l = self.r0, self.l0
+        s = s % self.perimeter
+        half = 0.5 * l
+        if s < half:                                   # bottom side, going right
+            return self.xc + s, self.yc - r
+        s -= half
+        if s < math.pi * r:                            # right semicircle
+            a = -0.5 * math.pi + s / r
+            return self.xc + half + r * math.cos(a), self.yc + r * math.sin(a)
+        s -= math.pi * r
+        if s < l:                                      # top side, going left
+            return self.xc + half - s, self.yc + r
+        s -= l
+        if s < math.pi * r:                            # left semicircle
+            a = 0.5 * math.pi + s / r
+            return self.xc - half + r * math.cos(a), self.yc + r * math.sin(a)
+        s -= math.pi * r
+        return self.xc - half + s, self.yc - r         # bottom side, back to the start
+
+    def contains(self, x: np.ndarray, y: np.ndarray, margin: np.ndarray | float = 0.0) -> np.ndarray:
+        """True where a disk of radius `margin` at (x, y) lies inside."""
+        half = 0.5 * self.l0
+        dx = np.maximum(np.abs(np.asarray(x) - self.xc) - half, 0.0)
+        dy = np.asarray(y) - self.yc
+        return np.hypot(dx, dy) <= self.r0 - margin
+
+
+def default_bag_count(stadium: Stadium, d_bag: float) -> int:
+    return max(3, int(round(stadium.perimeter / (PAPER_SPACING_RATIO * d_bag))))
+
+
+@dataclass
+class BagSpec:
+    """One bag: its geometry and its soil (paper defaults)."""
+    width: float = 0.40
+    height: float = 0.10
+    d_bag: float = 0.005
+    n_bag: int | None = None          # None: paper spacing ratio
+    count: int = 479
+    d_min: float = 0.004
+    d_max: float = 0.016
+    porosity: float = 0.18            # target 2D porosity of the soil in the bag's inner area
+    start_scale: float = 0.5          # soil placed at this fraction of its final diameter
+    xc: float = 0.0
+    yc: float = 0.0
+
+    def stadium(self) -> Stadium:
+        return Stadium(self.width, self.height, self.xc, self.yc)
+
+
+@dataclass
+class Particles:
+    x: np.ndarray
+    y: np.ndarray
+    d: np.ndarray                     # diameter placed in the data file
+    d_final: np.ndarray               # target diameter after growth (= d for bag)
+    type: np.ndarray
+    rho: np.ndarray
+    bag_of: np.ndarray                # bag index of each particle (bag and soil)
+    chains: list[tuple[int, int]] = field(default_factory=list)   # 1-based ID ranges of the bags
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+def soil_diameters(spec: BagSpec, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """Final soil diameters and the scale factor applied to the [d_min, d_max] draw."""
+    if not (0 < spec.d_min <= spec.d_max):
+        raise ValueError(f"soil diameters need 0 < d_min <= d_max, got {spec.d_min}, {spec.d_max}")
+    if not (0 < spec.porosity < 1):
+        raise ValueError(f"porosity must be in (0,1), got {spec.porosity}")
+    d = rng.uniform(spec.d_min, spec.d_max, spec.count)
+    inner = spec.stadium().inset(0.5 * spec.d_bag).area
+    solid = (1 - spec.porosity) * inner
+    scale = math.sqrt(solid / np.sum(math.pi / 4 * d ** 2))
+    return d * scale, scale
+
+
+def place_soil(inner: Stadium, d: np.ndarray, rng: np.random.Generator,
+               max_tries: int = 20000) -> tuple[np.ndarray, np.ndarray]:
+    """Random sequential addition without overlap, largest first."""
+    order = np.argsort(-d)
+    xs = np.empty(len(d))
+    ys = np.empty(len(d))
+    placed: list[int] = []
+    half = 0.5 * inner.l0
+    for k in order:
+        r = 0.5 * d[k]
+        for _ in range(max_tries):
+            x = rng.uniform(inner.xc - half - inner.r0 + r, inner.xc + half + inner.r0 - r)
+            y = rng.uniform(inner.yc - inner.r0 + r, inner.yc + inner.r0 - r)
+            if not inner.contains(x, y, r):
+                continue
+            if placed:
+                p = np.array(placed)
+                if np.any(np.hypot(xs[p] - x, ys[p] - y) < 0.5 * (d[p] + d[k])):
+                    continue
+            xs[k], ys[k] = x, y
+            placed.append(k)
+            break
+        else:
+            raise RuntimeError(f"could not place soil disk {len(placed) + 1} of {len(d)}: lower start_scale")
+    return xs, ys
+
+
+def build(specs: list[BagSpec], seed: int, rho_bag: float = 440.0, rho_soil: float = 2650.0) -> Particles:
+    """All bags (bag particles first, bag by bag, then all soil)."""
+    rng = np.random.default_rng(seed)
+    cols: dict[str, list] = {k: [] for k in ("x", "y", "d", "d_final", "type", "rho", "bag_of")}
+    chains = []
+    next_id = 1
+    for b, spec in enumerate(specs):
+        st = spec.stadium()
+        n = spec.n_bag or default_bag_count(st, spec.d_bag)
+        spacing = st.perimeter / n
+        if spacing < spec.d_bag:
+            raise ValueError(f"bag {b}: {n} particles of {spec.d_bag} m overlap on a {st.perimeter:.4f} m perimeter")
+        pts = [st.point(i * spacing) for i in range(n)]
+        cols["x"] += [p[0] for p in pts]
+        cols["y"] += [p[1] for p in pts]
+        cols["d"] += [spec.d_bag] * n
+        cols["d_final"] += [spec.d_bag] * n
+        cols["type"] += [1] * n
+        cols["rho"] += [rho_bag] * n
+        cols["bag_of"] += [b] * n
+        chains.append((next_id, next_id + n - 1))
+        next_id += n
+    for b, spec in enumerate(specs):
+        d_final, _ = soil_diameters(spec, rng)
+        d0 = spec.start_scale * d_final
+        inner = spec.stadium().inset(0.5 * spec.d_bag)
+        x, y = place_soil(inner, d0, rng)
+        cols["x"] += list(x)
+        cols["y"] += list(y)
+        cols["d"] += list(d0)
+        cols["d_final"] += list(d_final)
+        cols["type"] += [2] * len(x)
+        cols["rho"] += [rho_soil] * len(x)
+        cols["bag_of"] += [b] * len(x)
+    arr = {k: np.asarray(v) for k, v in cols.items()}
+    return Particles(arr["x"], arr["y"], arr["d"], arr["d_final"], arr["type"].astype(int), arr["rho"],
+                     arr["bag_of"].astype(int), chains)
+
+
+def write_data(p: Particles, path: Path, box: tuple[float, float, float, float], thickness: float,
+               title: str) -> None:
+    """LIGGGHTS data file, atom_style granular: id type diameter density x y z.
+
+    read_data in 2D sets the disk mass pi r^2 rho from the density given here
+    (the true material density); never re-read a write_data file in 2D (it
+    stores a 3D density)."""
+    xlo, xhi, ylo, yhi = box
+    lines = [f"# {title}", "", f"{len(p)} atoms", f"{int(p.type.max())} atom types", "",
+             f"{xlo:.10g} {xhi:.10g} xlo xhi", f"{ylo:.10g} {yhi:.10g} ylo yhi",
+             f"{-0.5 * thickness:.10g} {0.5 * thickness:.10g} zlo zhi", "", "Atoms", ""]
+    for i in range(len(p)):
+        lines.append(f"{i + 1} {p.type[i]} {p.d[i]:.12g} {p.rho[i]:.12g} {p.x[i]:.15g} {p.y[i]:.15g} 0")
+    path.write_text("\n".join(lines) + "\n")
+
+
+def write_growth(p: Particles, path: Path) -> None:
+    """Final soil diameters per atom ID for the preparation deck, in the format of
+    a LIGGGHTS `variable ... atomfile` (comment, count, then `id value` lines)."""
+    ids = np.nonzero(p.type == 2)[0]
+    rows = "\n".join(f"{i + 1} {p.d_final[i]:.12g}" for i in ids)
+    path.write_text(f"# id d_final[m] of the soil disks\n{len(ids)}\n{rows}\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = argparse.ArgumentParser(description="Write a 2D soilbag as a LIGGGHTS data file.")
+    a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m")
+    a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m")
+    a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m")
+    a.add_argument("--n-bag", type=int, default=None, help="bag particles (default: paper spacing ratio)")
+    a.add_argument("--count", type=int, default=479, help="soil particles per bag")
+    a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m")
+    a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m")
+    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag")
+    a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching")
+    a.add_argument("--seed", type=int, default=1, help="random seed")
+    a.add_argument("--out", type=Path, required=True, help="data file to write")
+    args = a.parse_args(argv)
+    specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
+                     args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
+    p = build(specs, args.seed)
+    margin = 2 * args.d_bag
+    top = specs[-1].yc + 0.5 * args.H + 0.5 * args.d_bag
+    box = (-0.5 * args.B - margin, 0.5 * args.B + margin, -0.5 * args.H - margin, top + margin)
+    write_data(p, args.out, box, args.d_bag, f"soilbag B={args.B} H={args.H} bags={args.bags} seed={args.seed}")
+    write_growth(p, args.out.with_suffix(".growth"))
+    print(f"{args.out}: {len(p)} atoms, chains {p.chains}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
