@@ -1,0 +1,577 @@
+/* fix stress/region: Love-Weber average stress in measurement domains (paper Eq. 17).
+
+   Where the contact forces come from.  LIGGGHTS 3.8's granular pair style keeps
+   no per-contact forces.  Its `compute pair/gran/local` mechanism re-runs the
+   pair's force loop without applying forces or updating the contact history
+   (PairGran::compute_pgl) and hands every contact to a registered
+   ComputePairGranLocal through the virtual add_pair().  This fix registers its
+   own small ComputePairGranLocal subclass (PairContactSink) just for that pass
+   and runs the pass from post_force() on sampling steps only: positions,
+   velocities and contact history are then exactly those the step's force
+   computation used, so the forces are those applied (stock `compute
+   pair/gran/local` runs at the end of the step, after the velocity update, so
+   its velocity-dependent damping forces differ).  One more pair loop per
+   sample is the whole cost; on other steps post_force() returns at once.
+   Interactions of the package's own force styles (walls, bonds) come through
+   soilbag::InteractionSource.  */
+
+#include "fix_stress_region.h"
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+
+#include "atom.h"
+#include "comm.h"
+#include "compute_pair_gran_local.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "input.h"
+#include "modify.h"
+#include "pair_gran.h"
+#include "region.h"
+#include "soilbag_interactions.h"
+#include "style_args.h"
+#include "update.h"
+#include "variable.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+namespace core = soilbag::core;
+
+namespace LAMMPS_NS {
+
+// Receives the contacts of PairGran::compute_pgl().  Registered with the pair
+// only for the duration of one pass (the pair accepts one such receiver; a
+// user's own compute pair/gran/local is unregistered meanwhile and restored).
+class PairContactSink : public ComputePairGranLocal {
+ public:
+  PairContactSink(LAMMPS *lmp, int &iarg, int narg, char **arg, FixStressRegion *owner)
+      : ComputePairGranLocal(lmp, iarg, narg, arg), owner_(owner) {}
+  void add_pair(int i, int j, double fx, double fy, double fz, double, double, double, double *,
+                const double *) override {
+    owner_->add_pair_contact(i, j, fx, fy, fz);
+  }
+  void pair_finalize() override {}
+
+ private:
+  FixStressRegion *owner_;
+};
+
+}  // namespace LAMMPS_NS
+
+namespace {
+
+const char *const kKeywords[] = {"rule", "average", "pair", "walls", "bonds", "volume"};
+
+bool is_keyword(const char *s) {
+  for (const char *k : kKeywords)
+    if (!std::strcmp(s, k)) return true;
+  return false;
+}
+
+constexpr int kMaxDomains = 64;  // bits of the per-atom membership mask
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), rule_(core::StraddleRule::kContactPoint), period_(0), sample_every_(0),
+      repeat_(1), use_pair_(true), use_walls_(true), use_bonds_(true), scheduled_(false), next_output_(0),
+      next_sample_(0), ncols_(0), pair_(nullptr), sink_(nullptr) {
+  const soilbag::StyleArgs args(lmp, "Fix", "stress/region", id);
+  if (narg < 5)
+    fail("expected 'fix ID group stress/region N region-ID [region-ID ...] [keyword value ...]', got " +
+         std::to_string(narg - 3) + " argument(s) after the style name");
+  long n = 0;
+  if (!soilbag::parse_long(arg[3], n) || n < 1) fail(std::string("N must be a positive integer, got '") + arg[3] + "'");
+  period_ = static_cast<int>(n);
+  sample_every_ = period_;
+
+  int iarg = 4;
+  for (; iarg < narg && !is_keyword(arg[iarg]); ++iarg) {
+    if (domain->find_region(arg[iarg]) < 0) fail(std::string("region '") + arg[iarg] + "' does not exist");
+    for (const Domain &d : domains_)
+      if (d.region_id == arg[iarg]) fail(std::string("region '") + arg[iarg] + "' is given twice");
+    Domain d;
+    d.region_id = arg[iarg];
+    domains_.push_back(d);
+  }
+  if (domains_.empty()) fail("needs at least one region ID after N");
+  if (static_cast<int>(domains_.size()) > kMaxDomains)
+    fail("at most " + std::to_string(kMaxDomains) + " regions, got " + std::to_string(domains_.size()));
+
+  auto yes_no = [&](int i, const char *key) {
+    args.need(i, narg, 1, key, "'yes' or 'no'");
+    if (!std::strcmp(arg[i + 1], "yes")) return true;
+    if (!std::strcmp(arg[i + 1], "no")) return false;
+    fail(std::string("keyword '") + key + "' needs 'yes' or 'no', got '" + arg[i + 1] + "'");
+  };
+  bool average_given = false;
+  while (iarg < narg) {
+    const char *key = arg[iarg];
+    if (!std::strcmp(key, "rule")) {
+      args.need(iarg, narg, 1, key, "'contact', 'centres' or 'pfc'");
+      const char *v = arg[iarg + 1];
+      if (!std::strcmp(v, "contact")) rule_ = core::StraddleRule::kContactPoint;
+      else if (!std::strcmp(v, "centres")) rule_ = core::StraddleRule::kBothCentres;
+      else if (!std::strcmp(v, "pfc")) rule_ = core::StraddleRule::kParticle;
+      else fail(std::string("keyword 'rule' needs 'contact', 'centres' or 'pfc', got '") + v + "'");
+      iarg += 2;
+    } else if (!std::strcmp(key, "average")) {
+      args.need(iarg, narg, 2, key, "Nevery Nrepeat");
+      long e = 0, r = 0;
+      if (!soilbag::parse_long(arg[iarg + 1], e) || e < 1)
+        fail(std::string("keyword 'average': Nevery must be a positive integer, got '") + arg[iarg + 1] + "'");
+      if (!soilbag::parse_long(arg[iarg + 2], r) || r < 1)
+        fail(std::string("keyword 'average': Nrepeat must be a positive integer, got '") + arg[iarg + 2] + "'");
+      if (period_ % e)
+        fail("keyword 'average': N (" + std::to_string(period_) + ") must be a multiple of Nevery (" +
+             std::to_string(e) + ")");
+      if (e * (r - 1) >= period_ && r > 1)
+        fail("keyword 'average': the window (Nrepeat-1)*Nevery = " + std::to_string(e * (r - 1)) +
+             " must be shorter than N (" + std::to_string(period_) + ")");
+      sample_every_ = static_cast<int>(e);
+      repeat_ = static_cast<int>(r);
+      average_given = true;
+      iarg += 3;
+    } else if (!std::strcmp(key, "pair")) {
+      use_pair_ = yes_no(iarg, key);
+      iarg += 2;
+    } else if (!std::strcmp(key, "walls")) {
+      use_walls_ = yes_no(iarg, key);
+      iarg += 2;
+    } else if (!std::strcmp(key, "bonds")) {
+      use_bonds_ = yes_no(iarg, key);
+      iarg += 2;
+    } else if (!std::strcmp(key, "volume")) {
+      args.need(iarg, narg, 2, key, "a region ID and a value (number or v_name)");
+      Domain *d = nullptr;
+      for (Domain &c : domains_)
+        if (c.region_id == arg[iarg + 1]) d = &c;
+      if (!d) fail(std::string("keyword 'volume': region '") + arg[iarg + 1] + "' is not one of this fix's regions");
+      const char *v = arg[iarg + 2];
+      d->volume_given = 0.0;
+      d->volume_var.clear();
+      if (!std::strncmp(v, "v_", 2)) {
+        d->volume_var = v + 2;
+        if (d->volume_var.empty()) fail("keyword 'volume' got an empty variable name 'v_'");
+      } else {
+        double vol = 0.0;
+        if (!soilbag::parse_double(v, vol) || !(vol > 0.0))
+          fail(std::string("keyword 'volume': the volume of region '") + d->region_id +
+               "' must be a number > 0 or v_name, got '" + v + "'");
+        d->volume_given = vol;
+      }
+      iarg += 3;
+    } else {
+      fail(std::string("unknown keyword '") + key + "'");
+    }
+  }
+  if (!average_given) sample_every_ = period_;
+  if (!atom->radius_flag) fail("needs per-atom radius (atom_style granular or sphere)");
+  if (!use_pair_ && !use_walls_ && !use_bonds_) fail("'pair no', 'walls no' and 'bonds no' leave nothing to measure");
+
+  ncols_ = static_cast<int>(core::columns(domain->dimension).size());
+  output_.assign(domains_.size() * ncols_, 0.0);
+  array_flag = 1;
+  size_array_rows = static_cast<int>(domains_.size());
+  size_array_cols = ncols_;
+  global_freq = period_;
+  extarray = 0;
+  dynamic_group_allow = 1;
+}
+
+FixStressRegion::~FixStressRegion() { delete sink_; }
+
+int FixStressRegion::setmask() { return POST_FORCE; }
+
+void FixStressRegion::fail(const std::string &msg) const {
+  soilbag::StyleArgs(lmp, "Fix", "stress/region", id).fail(msg);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixStressRegion::init() {
+  if (std::strncmp(update->integrate_style, "respa", 5) == 0) fail("run_style respa is not supported");
+
+  for (Domain &d : domains_) {
+    const int ireg = domain->find_region(d.region_id.c_str());
+    if (ireg < 0) fail("region '" + d.region_id + "' does not exist");
+    d.region = domain->regions[ireg];
+    classify(d);
+    if (!d.volume_var.empty()) {
+      d.volume_var_index = input->variable->find(const_cast<char *>(d.volume_var.c_str()));
+      if (d.volume_var_index < 0)
+        fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id + "' does not exist");
+      if (!input->variable->equalstyle(d.volume_var_index))
+        fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id +
+             "' is not an equal-style variable");
+    } else if (d.volume_given <= 0.0 && !d.known_shape) {
+      fail("region '" + d.region_id + "' (style " + d.region->style +
+           (d.region->interior ? "" : ", side out") + (d.region->dynamic_check() ? ", moving or varying" : "") +
+           ") has no volume this fix can compute; give it with 'volume " + d.region_id + " value'");
+    }
+  }
+
+  pair_ = nullptr;
+  if (use_pair_) {
+    pair_ = force->pair ? dynamic_cast<PairGran *>(force->pair) : nullptr;
+    if (!pair_)
+      fail(std::string("'pair yes' needs pair_style gran, found '") + (force->pair_style ? force->pair_style : "none") +
+           "'; use 'pair no' to count only walls and bonds");
+    if (!sink_) {
+      // The base class refuses to be created after the first run (a check for
+      // its neighbour-list request, which the sink never makes): create it as
+      // if at step 0.
+      std::string sid = std::string(id) + "_pair_contacts";
+      for (char &c : sid)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      char *cargs[3] = {const_cast<char *>(sid.c_str()), const_cast<char *>("all"),
+                        const_cast<char *>("pair/gran/local")};
+      int carg = 3;
+      const bigint step = update->ntimestep;
+      update->ntimestep = 0;
+      sink_ = new PairContactSink(lmp, carg, 3, cargs, this);
+      update->ntimestep = step;
+    }
+  }
+
+  // Interaction sources (the package's walls and bonds).  They report the
+  // interactions of their last force computation, so this fix, which reads
+  // them in post_force(), must come after them.
+  sources_.clear();
+  const int me_index = modify->find_fix(id);
+  std::string late;
+  for (int i = 0; i < modify->nfix; ++i) {
+    auto *src = dynamic_cast<soilbag::InteractionSource *>(modify->fix[i]);
+    if (!src) continue;
+    sources_.push_back(src);
+    if (i > me_index) late += std::string(late.empty() ? "" : ", ") + modify->fix[i]->id + " (" + modify->fix[i]->style + ")";
+  }
+  if (!late.empty() && (use_walls_ || use_bonds_) && comm->me == 0) {
+    const std::string text = std::string("Fix stress/region ") + id + ": fix(es) " + late +
+                             " come after it, so it would read their interactions of the previous step; define "
+                             "fix stress/region after the fixes that produce wall and bond forces";
+    error->warning(FLERR, text.c_str());
+  }
+
+  if (!scheduled_ || next_sample_ < update->ntimestep) schedule(update->ntimestep);
+}
+
+// The output step O (a multiple of N) whose window of samples O - (Nrepeat-1) Nevery,
+// ..., O starts at or after `from`, as fix ave/time does it.
+void FixStressRegion::schedule(bigint from) {
+  const bigint span = static_cast<bigint>(repeat_ - 1) * sample_every_;
+  next_output_ = ((from + span + period_ - 1) / period_) * period_;
+  next_sample_ = next_output_ - span;
+  for (Domain &d : domains_) d.window.clear();
+  scheduled_ = true;
+}
+
+// Region geometry from the region's public data: its bounding box and, for a
+// cylinder, one inside() probe that tells its axis.  Anything else (or a region
+// that moves, varies or is 'side out') is tested point by point.
+void FixStressRegion::classify(Domain &d) {
+  Region *r = d.region;
+  const bool two_d = domain->dimension == 2;
+  d.known_shape = false;
+  d.prefilter = r->bboxflag && r->interior && !r->dynamic_check();
+  if (d.prefilter) {
+    d.bb_lo[0] = r->extent_xlo; d.bb_lo[1] = r->extent_ylo; d.bb_lo[2] = r->extent_zlo;
+    d.bb_hi[0] = r->extent_xhi; d.bb_hi[1] = r->extent_yhi; d.bb_hi[2] = r->extent_zhi;
+  }
+  if (!d.prefilter) return;
+  const double *blo = domain->boxlo, *bhi = domain->boxhi;
+  double lo[3], hi[3];  // extents clipped to the box (so INF and EDGE bounds work)
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::max(d.bb_lo[k], blo[k]);
+    hi[k] = std::min(d.bb_hi[k], bhi[k]);
+  }
+  auto reaches_plane = [&](double zlo, double zhi) {
+    if (!(zlo <= 0.0 && zhi >= 0.0))
+      fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
+  };
+  core::Shape &s = d.shape;
+  const std::string style = r->style;
+  if (style == "block") {
+    if (two_d) {
+      reaches_plane(d.bb_lo[2], d.bb_hi[2]);
+      s.kind = core::Shape::kRectangle;
+    } else {
+      s.kind = core::Shape::kBox;
+    }
+    for (int k = 0; k < 3; ++k) { s.lo[k] = lo[k]; s.hi[k] = hi[k]; }
+    d.known_shape = true;
+  } else if (style == "sphere") {
+    const double radius = 0.5 * (d.bb_hi[0] - d.bb_lo[0]);
+    for (int k = 0; k < 3; ++k) s.centre[k] = 0.5 * (d.bb_lo[k] + d.bb_hi[k]);
+    if (two_d) {
+      const double zc = s.centre[2];
+      if (radius * radius <= zc * zc)
+        fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
+      s.kind = core::Shape::kCircle;
+      s.radius = std::sqrt(radius * radius - zc * zc);
+    } else {
+      s.kind = core::Shape::kBall;
+      s.radius = radius;
+    }
+    d.known_shape = true;
+  } else if (style == "cylinder") {
+    // The axis is the direction whose bounding-box "corner" probe lies inside:
+    // across the axis the section is a circle, whose box corners are outside.
+    double ext[3], mid[3];
+    for (int k = 0; k < 3; ++k) {
+      ext[k] = d.bb_hi[k] - d.bb_lo[k];
+      mid[k] = 0.5 * (d.bb_lo[k] + d.bb_hi[k]);
+    }
+    int axis = -1;
+    for (int a = 0; a < 3 && axis < 0; ++a) {
+      const int u = (a + 1) % 3, v = (a + 2) % 3;
+      if (std::fabs(ext[u] - ext[v]) > 1e-9 * std::max(ext[u], ext[v])) continue;
+      double p[3];
+      p[a] = std::max(mid[a], lo[a]);
+      p[a] = std::min(p[a], hi[a]);
+      p[u] = d.bb_lo[u] + 0.05 * ext[u];
+      p[v] = d.bb_lo[v] + 0.05 * ext[v];
+      if (!r->inside(p[0], p[1], p[2])) axis = a;
+    }
+    if (axis < 0) return;  // not recognised: point by point
+    const double radius = 0.5 * ext[(axis + 1) % 3];
+    if (two_d) {
+      if (axis == 2) {
+        reaches_plane(d.bb_lo[2], d.bb_hi[2]);
+        s.kind = core::Shape::kCircle;
+        s.centre[0] = mid[0];
+        s.centre[1] = mid[1];
+        s.radius = radius;
+      } else {
+        // a cylinder lying in the plane: its section by z = 0 is a strip
+        const double zc = mid[2];
+        if (radius * radius <= zc * zc)
+          fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
+        const double half = std::sqrt(radius * radius - zc * zc);
+        const int across = axis == 0 ? 1 : 0;
+        s.kind = core::Shape::kRectangle;
+        s.lo[axis] = lo[axis];
+        s.hi[axis] = hi[axis];
+        s.lo[across] = mid[across] - half;
+        s.hi[across] = mid[across] + half;
+      }
+    } else {
+      s.kind = core::Shape::kCylinder;
+      s.axis = axis;
+      for (int k = 0; k < 3; ++k) s.centre[k] = mid[k];
+      s.radius = radius;
+      s.lo[axis] = lo[axis];
+      s.hi[axis] = hi[axis];
+    }
+    d.known_shape = true;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixStressRegion::setup(int) {
+  if (update->ntimestep == next_sample_) sample();
+}
+
+void FixStressRegion::post_force(int) {
+  if (update->ntimestep == next_sample_) sample();
+}
+
+bool FixStressRegion::point_in(const Domain &d, const double *p) const {
+  if (d.prefilter)
+    for (int k = 0; k < 3; ++k)
+      if (p[k] < d.bb_lo[k] || p[k] > d.bb_hi[k]) return false;
+  return d.region->match(p[0], p[1], p[2]);
+}
+
+void FixStressRegion::sample() {
+  const int nd = static_cast<int>(domains_.size());
+  for (Domain &d : domains_) {
+    d.region->prematch();
+    d.sums.clear();
+    if (d.volume_var_index >= 0) {
+      d.volume = input->variable->compute_equal(d.volume_var_index);
+      if (!(d.volume > 0.0))
+        fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id + "' gives " +
+             number_text(d.volume) + ", must be > 0");
+    } else {
+      d.volume = d.volume_given > 0.0 ? d.volume_given : d.shape.volume();
+    }
+  }
+
+  // Membership of every centre this rank sees (owned and ghost), once per sample.
+  const int nall = atom->nlocal + atom->nghost;
+  if (static_cast<int>(inside_.size()) < nall) inside_.resize(nall);
+  double **x = atom->x;
+  const int *mask = atom->mask;
+  for (int i = 0; i < nall; ++i) {
+    std::uint64_t bits = 0;
+    if (mask[i] & groupbit)
+      for (int k = 0; k < nd; ++k)
+        if (point_in(domains_[k], x[i])) bits |= std::uint64_t(1) << k;
+    inside_[i] = bits;
+  }
+
+  if (use_pair_) pair_pass();
+  source_pass();
+  particle_pass();
+
+  // One reduction for all domains.
+  std::vector<double> local(nd * core::StressSums::kSize), total(local.size());
+  for (int k = 0; k < nd; ++k)
+    std::copy(domains_[k].sums.v, domains_[k].sums.v + core::StressSums::kSize, &local[k * core::StressSums::kSize]);
+  MPI_Allreduce(local.data(), total.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, world);
+  for (int k = 0; k < nd; ++k) {
+    Domain &d = domains_[k];
+    std::copy(&total[k * core::StressSums::kSize], &total[(k + 1) * core::StressSums::kSize], d.sums.v);
+    d.window.add(core::normalise(d.sums, d.volume, rule_));
+  }
+
+  if (update->ntimestep == next_output_) {
+    for (int k = 0; k < nd; ++k) {
+      core::derive(domains_[k].window.mean(), domain->dimension, &output_[k * ncols_]);
+      domains_[k].window.clear();
+    }
+    schedule(update->ntimestep + 1);
+  } else {
+    next_sample_ += sample_every_;
+  }
+}
+
+// One extra force loop of the pair style, without applying forces or
+// touching the contact history (see the file header).
+void FixStressRegion::pair_pass() {
+  ComputePairGranLocal *theirs = pair_->cpl();
+  if (theirs) pair_->unregister_compute_pair_local(theirs);
+  int dnum = 0;
+  pair_->register_compute_pair_local(sink_, dnum);
+  const int evflag = pair_->evflag, vflag_fdotr = pair_->vflag_fdotr;
+  pair_->compute_pgl(0, 0);
+  pair_->evflag = evflag;
+  pair_->vflag_fdotr = vflag_fdotr;
+  pair_->unregister_compute_pair_local(sink_);
+  if (theirs) pair_->register_compute_pair_local(theirs, dnum);
+}
+
+void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, double fz) {
+  const int nlocal = atom->nlocal;
+  // With newton off a contact with a ghost is computed by both ranks: the one
+  // owning the atom of lower tag counts it.
+  if (j >= nlocal && !force->newton_pair && atom->tag[i] > atom->tag[j]) return;
+  const int *mask = atom->mask;
+  if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+  const double *xi = atom->x[i], *xj = atom->x[j];
+  const double ri = atom->radius[i], rj = atom->radius[j];
+  const double d[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
+  const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  // Contact point in the middle of the overlap, where LIGGGHTS applies the
+  // tangential force (lever arm r_i - delta/2).
+  const double arm = dist > 0.0 ? (ri - 0.5 * (ri + rj - dist)) / dist : 0.0;
+  const double xc[3] = {xi[0] - arm * d[0], xi[1] - arm * d[1], xi[2] - arm * d[2]};
+  const double f[3] = {fx, fy, fz};
+  const bool need_c = rule_ == core::StraddleRule::kContactPoint;
+  const std::uint64_t bi = inside_[i], bj = inside_[j];
+  for (size_t k = 0; k < domains_.size(); ++k) {
+    Domain &dom = domains_[k];
+    core::Membership m;
+    m.a = (bi >> k) & 1u;
+    m.b = (bj >> k) & 1u;
+    m.c = need_c && point_in(dom, xc);
+    if (!m.a && !m.b && !m.c) continue;
+    core::add_interaction(dom.sums, rule_, core::InteractionType::kContact, m, xi, xj, xc, f);
+  }
+}
+
+void FixStressRegion::source_pass() {
+  const int nall = atom->nlocal + atom->nghost;
+  const int *mask = atom->mask;
+  for (soilbag::InteractionSource *src : sources_) {
+    src->for_each_interaction([&](const soilbag::Interaction &it) {
+      core::InteractionType type;
+      switch (it.kind) {
+        case soilbag::InteractionKind::kWallContact:
+          if (!use_walls_) return;
+          type = core::InteractionType::kWallContact;
+          break;
+        case soilbag::InteractionKind::kBond:
+          if (!use_bonds_) return;
+          type = core::InteractionType::kBond;
+          break;
+        default:
+          if (!use_pair_) return;
+          type = core::InteractionType::kContact;
+          break;
+      }
+      if (!(mask[it.a] & groupbit)) return;
+      const bool b_atom = it.b >= 0 && it.b < nall;
+      if (b_atom && !(mask[it.b] & groupbit)) return;
+      for (size_t k = 0; k < domains_.size(); ++k) {
+        Domain &dom = domains_[k];
+        core::Membership m;
+        m.a = (inside_[it.a] >> k) & 1u;
+        m.b = b_atom ? ((inside_[it.b] >> k) & 1u) : point_in(dom, it.xb);
+        m.c = point_in(dom, it.xc);
+        if (!m.a && !m.b && !m.c) continue;
+        core::add_interaction(dom.sums, rule_, type, m, it.xa, it.xb, it.xc, it.f);
+      }
+    });
+  }
+}
+
+// Per owned particle of the group: centre inside, full volume, part inside.
+void FixStressRegion::particle_pass() {
+  const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
+  for (int i = 0; i < nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double r = radius[i];
+    const double full = dim == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
+    for (size_t k = 0; k < domains_.size(); ++k) {
+      Domain &d = domains_[k];
+      const bool centre = (inside_[i] >> k) & 1u;
+      bool near = true;
+      if (d.prefilter)
+        for (int c = 0; c < dim; ++c)
+          if (x[i][c] + r < d.bb_lo[c] || x[i][c] - r > d.bb_hi[c]) near = false;
+      double part = 0.0;
+      if (near) {
+        if (d.known_shape) {
+          part = d.shape.particle_overlap(x[i], r);
+        } else {
+          part = full * core::particle_fraction_inside(x[i], r, dim, [&](double px, double py, double pz) {
+                   return d.region->match(px, py, pz) != 0;
+                 });
+        }
+      }
+      if (centre || part > 0.0) core::add_particle(d.sums, full, part, centre);
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixStressRegion::compute_array(int i, int j) { return output_[i * ncols_ + j]; }
+
+double FixStressRegion::memory_usage() {
+  return static_cast<double>(inside_.capacity() * sizeof(std::uint64_t) + output_.size() * sizeof(double));
+}

@@ -1,0 +1,425 @@
+"""fix stress/region through the driver, at 1 and 2 ranks, against independent answers:
+hand-computed tensors of static contacts (forces kn * overlap), LIGGGHTS' own
+compute pair/gran/local and compute stress/atom, and the equilibrium of a
+packing between stock plates (the plate forces from the overlaps)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import DECKS, error_message, run
+from soilbag.readers import read_table, read_thermo
+from stress_helpers import COLUMNS_2D, read_spec, write_spec
+
+KN = 1e6
+R = 0.01
+
+
+def rel(a, b, scale=None) -> float:
+    scale = scale if scale is not None else max(np.max(np.abs(b)), 1e-300)
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / scale)
+
+
+# --- two disks ------------------------------------------------------------------
+
+@pytest.mark.parametrize("angle", [30.0, 125.0])
+def test_two_disks_give_branch_times_force_over_volume(tmp_path, ranks, angle):
+    delta = 1e-4
+    spec = write_spec(tmp_path, ["r1", "r2"])
+    run("stress_two_disks.in", tmp_path, np=ranks, angle=angle, delta=delta, spec=spec)
+    out = read_spec(tmp_path / "stress.txt")
+    a = math.radians(angle)
+    n = np.array([math.cos(a), math.sin(a)])
+    d, f = (2 * R - delta) * n, KN * delta * n
+    for region, V in (("r1", 0.1 * 0.08), ("r2", math.pi * 0.03 ** 2)):
+        g = lambda c: out[f"{region}_{c}"][-1]  # noqa: E731
+        want = np.outer(d, f) / V
+        got = np.array([[g("sxx"), g("sxy") + g("wxy")], [g("sxy") - g("wxy"), g("syy")]])
+        err = rel(got, want)
+        print(f"{region}, {angle} deg: tensor error {err:.1e} (relative to max |sigma| = {np.abs(want).max():.6g} Pa)")
+        assert err < 1e-12
+        s1 = float(d @ f) / V
+        assert g("s1") == pytest.approx(s1, rel=1e-12) and abs(g("s3")) < 1e-10 * s1
+        assert g("theta") == pytest.approx(angle if angle <= 90 else angle - 180, abs=1e-9)
+        assert g("p") == pytest.approx(s1 / 2, rel=1e-12) and g("q") == pytest.approx(s1 / 2, rel=1e-12)
+        assert (g("contacts"), g("bonds"), g("particles"), g("Z")) == (1, 0, 2, 1)
+        assert g("solid") == pytest.approx(2 * math.pi * R * R / V, rel=1e-12)
+        assert g("fxx") == pytest.approx(n[0] ** 2, abs=1e-12) and g("fa") == pytest.approx(2.0, abs=1e-12)
+        assert g("V") == pytest.approx(V, rel=1e-14)
+
+
+def test_tangential_force_matches_compute_pair_gran_local(tmp_path, ranks):
+    """Disk 1 slides across the branch: the contact carries a tangential
+    (history) force.  The tensor equals (x1 - x2) (x) f / V with centres and
+    force from LIGGGHTS' own compute pair/gran/local, which is defined in the
+    same run (so it also checks that the fix leaves a user's compute working)."""
+    spec = write_spec(tmp_path, ["r1", "r2"])
+    run("stress_two_disks.in", tmp_path, np=ranks, vt=0.05, steps=200, every=50, spec=spec)
+    out, c = read_spec(tmp_path / "stress.txt"), read_table(tmp_path / "contact.txt")
+    assert np.array_equal(out["step"], c["step"])
+    for k in range(len(c["step"])):
+        d = np.array([c["x1[m]"][k] - c["x2[m]"][k], c["y1[m]"][k] - c["y2[m]"][k]])
+        f = np.array([c["fx[N]"][k], c["fy[N]"][k]])
+        tangential = abs(d[0] * f[1] - d[1] * f[0]) / np.linalg.norm(d)
+        assert tangential > 1.0  # N: a real tangential force
+        want = np.outer(d, f) / (0.1 * 0.08)
+        g = lambda col: out[f"r1_{col}"][k]  # noqa: E731
+        got = np.array([[g("sxx"), g("sxy") + g("wxy")], [g("sxy") - g("wxy"), g("syy")]])
+        assert rel(got, want) < 1e-12
+        assert abs(g("wxy")) > 0.01 * abs(g("sxy"))  # the skew part is the tangential couple
+    print(f"step {int(c['step'][-1])}: tangential force {tangential:.3g} N, skew part {g('wxy'):.4g} Pa, "
+          f"error {rel(got, want):.1e}")
+
+
+def test_two_spheres_3d(tmp_path, ranks):
+    delta, angle, elev = 1e-4, 30.0, 20.0
+    spec = write_spec(tmp_path, ["r1", "r2"], dim=3, every="1")
+    run("stress_two_spheres.in", tmp_path, np=ranks, angle=angle, elev=elev, delta=delta, spec=spec)
+    out = read_spec(tmp_path / "stress.txt")
+    a, e = math.radians(angle), math.radians(elev)
+    n = np.array([math.cos(a) * math.cos(e), math.sin(a) * math.cos(e), math.sin(e)])
+    d, f = (2 * R - delta) * n, KN * delta * n
+    for region, V in (("r1", 0.1 * 0.08 * 0.1), ("r2", 4 / 3 * math.pi * 0.03 ** 3)):
+        g = lambda c: out[f"{region}_{c}"][-1]  # noqa: E731
+        want = np.outer(d, f) / V
+        got = np.array([[g("sxx"), g("sxy"), g("sxz")], [g("sxy"), g("syy"), g("syz")],
+                        [g("sxz"), g("syz"), g("szz")]])
+        assert rel(got, want) < 1e-12
+        for w in ("wxy", "wxz", "wyz"):
+            assert abs(g(w)) < 1e-12 * np.abs(want).max()
+        s1 = float(d @ f) / V
+        assert g("s1") == pytest.approx(s1, rel=1e-12)
+        assert abs(g("s2")) < 1e-10 * s1 and abs(g("s3")) < 1e-10 * s1
+        assert np.allclose([g("n1x"), g("n1y"), g("n1z")], n, atol=1e-9)
+        assert g("p") == pytest.approx(s1 / 3, rel=1e-12) and g("q") == pytest.approx(s1, rel=1e-12)
+        assert g("solid") == pytest.approx(2 * 4 / 3 * math.pi * R ** 3 / V, rel=1e-12)
+        assert g("fzz") == pytest.approx(n[2] ** 2, abs=1e-12)
+
+
+# --- straddling rules by hand ------------------------------------------------------
+
+def _straddle_expected(rule: str) -> dict[str, dict[str, float]]:
+    """The four-disk configuration of stress_straddle.in, by hand."""
+    s, delta, r = 0.0199, 1e-4, R
+    A = np.array([0.03, 0.05])
+    B = A + [s, 0]
+    C = B + [s, 0]
+    D = B + s * np.array([0.5, math.sqrt(3) / 2])
+    contacts = [(A, B), (B, C), (B, D), (C, D)]
+
+    def force_on(p, q):  # on p from q: kn delta along q->p
+        return KN * delta * (p - q) / np.linalg.norm(p - q)
+
+    def cpoint(p, q):  # middle of the overlap: r - delta/2 from p towards q
+        return p + (r - delta / 2) * (q - p) / np.linalg.norm(q - p)
+
+    def segment(h):  # disk area beyond a chord at distance h from the centre
+        return r * r * math.acos(h / r) - h * math.sqrt(r * r - h * h)
+
+    def lens(dist, r1, r2):
+        a1 = math.acos((dist ** 2 + r1 ** 2 - r2 ** 2) / (2 * dist * r1))
+        a2 = math.acos((dist ** 2 + r2 ** 2 - r1 ** 2) / (2 * dist * r2))
+        return r1 ** 2 * a1 + r2 ** 2 * a2 - 0.5 * math.sqrt((-dist + r1 + r2) * (dist + r1 - r2) *
+                                                             (dist - r1 + r2) * (dist + r1 + r2))
+
+    disk = math.pi * r * r
+    domains = {
+        # block x >= 0.035: A's centre out, everything else in; A cut 0.005 from its centre
+        "r1": dict(inside=lambda p: 0.035 <= p[0] <= 0.1 and 0 <= p[1] <= 0.1, V=0.065 * 0.1,
+                   solid=3 * disk + segment(0.005)),
+        # circle of radius 0.0125 around B: B whole, A, C, D cut (centres 0.0199 away)
+        "r2": dict(inside=lambda p: np.linalg.norm(p - B) <= 0.0125, V=math.pi * 0.0125 ** 2,
+                   solid=disk + 3 * lens(s, r, 0.0125)),
+    }
+    out = {}
+    for name, dom in domains.items():
+        inside, V = dom["inside"], dom["V"]
+        S = np.zeros((2, 2))
+        counted, ends = 0, 0
+        centres = [p for p in (A, B, C, D) if inside(p)]
+        for p, q in contacts:
+            f, c = force_on(p, q), cpoint(p, q)
+            ends += int(inside(p)) + int(inside(q))
+            if rule == "contact" and inside(c):
+                S += np.outer(p - q, f)
+                counted += 1
+            elif rule == "centres" and inside(p) and inside(q):
+                S += np.outer(p - q, f)
+                counted += 1
+            elif rule == "pfc" and (inside(p) or inside(q)):
+                # each inside particle: (x_c - x_p) (x) (force on p), with PFC's minus sign
+                if inside(p):
+                    S -= np.outer(c - p, f)
+                if inside(q):
+                    S -= np.outer(c - q, -f)
+                counted += 1
+        if rule == "pfc":
+            S *= (dom["solid"] / V) / (len(centres) * disk)
+        else:
+            S /= V
+        out[name] = dict(sxx=S[0, 0], syy=S[1, 1], sxy=0.5 * (S[0, 1] + S[1, 0]), wxy=0.5 * (S[0, 1] - S[1, 0]),
+                         contacts=counted, particles=len(centres), Z=ends / len(centres),
+                         solid=dom["solid"] / V, V=V)
+    return out
+
+
+@pytest.mark.parametrize("rule", ["contact", "centres", "pfc"])
+def test_straddling_rules_give_hand_values(tmp_path, ranks, rule):
+    spec = write_spec(tmp_path, ["r1", "r2"], every="1")
+    run("stress_straddle.in", tmp_path, np=ranks, rule=rule, spec=spec)
+    out = read_spec(tmp_path / "stress.txt")
+    want = _straddle_expected(rule)
+    for region, values in want.items():
+        scale = max(abs(values["sxx"]), abs(values["syy"]), 1.0)
+        for col, v in values.items():
+            got = out[f"{region}_{col}"][-1]
+            tol = 1e-12 * scale if col in ("sxx", "syy", "sxy", "wxy") else 1e-12 * max(abs(v), 1)
+            assert got == pytest.approx(v, abs=tol), f"{rule} {region} {col}: {got} vs {v}"
+        print(f"rule {rule}, {region}: sxx {out[f'{region}_sxx'][-1]:.6g} syy {out[f'{region}_syy'][-1]:.6g} "
+              f"Pa, {values['contacts']} contacts (hand values met to 1e-12)")
+
+
+# --- whole packing against compute stress/atom --------------------------------------
+
+@pytest.mark.parametrize("rule", ["centres", "contact"])
+def test_whole_packing_equals_stress_atom(tmp_path, ranks, rule):
+    """Region INF holding the whole packing: both rules count every contact
+    fully, so sigma V = -(sum of compute stress/atom over all atoms), which
+    splits each contact half-half between its atoms (the xy entry is sum d_x f_y,
+    the full tensor's xy = sxy + wxy).  The packing moves (settling, viscous
+    normal damping), so the check also needs the very forces of the step.
+    (Rule pfc differs here by its porosity correction: the disks pressed into
+    the walls reach out of the box.  The hand-value test covers it.)"""
+    spec = write_spec(tmp_path, ["whole"], columns=["sxx", "syy", "sxy", "wxy", "contacts", "V"])
+    run("stress_packing.in", tmp_path, np=ranks, rule=rule, spec=spec)
+    out, vir = read_spec(tmp_path / "stress.txt"), read_table(tmp_path / "virial.txt")
+    rows = np.searchsorted(out["step"], vir["step"])
+    assert np.array_equal(out["step"][rows], vir["step"]) and len(rows) >= 5
+    V = 0.2 * 0.16
+    assert np.all(out["whole_V"] == pytest.approx(V, rel=1e-14))
+    worst = 0.0
+    for ours, theirs in (("sxx", vir["Wxx[N]"]), ("syy", vir["Wyy[N]"]),
+                         (None, vir["Wxy[N]"])):
+        mine = (out["whole_sxy"] + out["whole_wxy"] if ours is None else out[f"whole_{ours}"])[rows] * V
+        err = rel(mine, theirs, scale=np.abs(vir["Wyy[N]"]).max())
+        worst = max(worst, err)
+        assert err < 1e-12, f"{ours or 'sxy+wxy'}: {err}"
+    assert out["whole_contacts"][-1] > 200
+    print(f"rule {rule}: max difference to -sum(stress/atom)/V {worst:.1e} of max |W_yy| "
+          f"over {len(rows)} samples, {int(out['whole_contacts'][-1])} contacts at the end")
+
+
+# --- plates: equilibrium ------------------------------------------------------------
+
+def test_plate_stress_with_stock_walls(tmp_path, ranks):
+    """A packing at rest between two stock plates (periodic in x).  Stock walls
+    report no contacts, so the fix sums the particle contacts only.  Exactly, at
+    equilibrium (each particle's forces cancel),
+        sum_int d_y f_y = sum_top y_i F_i - sum_bottom y_j G_j
+    with the plate forces F_i, G_j from the overlaps; that is F H less the
+    boundary layer of the plate-touching particles' half-branches, so
+    sigma_yy(V = Lx H) = (F/Lx)(1 - h/H), h close to one mean diameter.  With
+    the volume between the centre lines of the plate-touching particles,
+    V = Lx (H - d_mean), the plate stress is met within 2 %: the same check the
+    package's own plates allow with 'walls yes' and V = Lx H."""
+    run("stress_plates.in", tmp_path, np=ranks, decks=DECKS, steps=8000, every=2000)
+    d = read_table(tmp_path / "plates.txt")
+    Lx, H = 13 * 0.0075, 7 * 0.0075 * math.sqrt(3) / 2 + 0.0075
+    d_mean = (0.00765 + 0.0078 + 0.0075) / 3          # nominal: type fractions 0.3/0.35/0.35
+    F, G = d["plate_force[N]"][-1], d["bottom_force[N]"][-1]
+    assert abs(F - G) < 1e-6 * F, "not at equilibrium"
+    assert d["E_kin[J]"][-1] < 1e-12 * F * H
+    syy, moment = d["syy[Pa]"][-1], d["plate_moment[N]"][-1]
+    identity_err = abs(syy * Lx * H / moment - 1)
+    plate = F / Lx
+    layer = 1 - moment / (F * H)                       # h/H
+    centre_lines = syy * H / (H - d_mean)
+    print(f"plate stress {plate:.6g} Pa; sigma_yy(V = Lx H) {syy:.6g} Pa = {syy / plate:.4f} of it; "
+          f"equilibrium identity met to {identity_err:.1e}; boundary layer h/H = {layer:.4f} "
+          f"(d_mean/H = {d_mean / H:.4f}); with V = Lx (H - d_mean): {centre_lines / plate - 1:+.2%}")
+    assert identity_err < 1e-8
+    assert syy < plate
+    assert abs(centre_lines / plate - 1) < 0.02
+
+
+# --- ranks, windows, outputs --------------------------------------------------------
+
+def test_ranks_agree_on_a_settling_packing(tmp_path):
+    """1, 2 and 3 ranks (3 oversubscribed): every column of the four domains
+    agrees to round-off (only the order of summation and which rank counts a
+    contact differ).  The settling packing is chaotic: round-off differences of
+    the trajectories grow tenfold every ~500 steps (1e-16 at the start), so the
+    run stops at 4000 steps where they are still below 1e-9."""
+    regions = ["whole", "mid", "left", "cyl"]
+    outs = {}
+    for np_ in (1, 2, 3):
+        folder = tmp_path / f"np{np_}"
+        spec = write_spec(folder, regions)
+        run("stress_packing.in", folder, np=np_, spec=spec, steps=4000, rule="pfc")
+        outs[np_] = read_spec(folder / "stress.txt")
+    for np_ in (2, 3):
+        worst = 0.0
+        for key, ref in outs[1].items():
+            scale = 1.0 if key.split("_", 1)[-1] in COLUMNS_2D[9:] else max(np.abs(ref).max(), 1.0)
+            worst = max(worst, rel(outs[np_][key], ref, scale=scale))
+        print(f"{np_} ranks vs 1: max relative difference {worst:.1e}")
+        assert worst < 1e-9
+    assert outs[1]["mid_contacts"][-1] > 10 and outs[1]["cyl_particles"][-1] > 5
+
+
+FRAGMENT = """
+fix sb all stress/region 10 whole mid rule centres
+fix sa all stress/region 100 whole mid rule centres average 10 5
+variable a equal f_sb[1][2]
+variable b equal f_sb[2][1]
+variable c equal f_sa[1][2]
+variable e equal f_sa[2][1]
+fix p10 all print 10 "$(step) ${a} ${b}" file every10.txt screen no title "# step syy[Pa] mid_sxx[Pa]"
+fix p100 all print 100 "$(step) ${c} ${e}" file every100.txt screen no title "# step syy[Pa] mid_sxx[Pa]"
+fix ave all ave/time 100 1 100 f_sa[2] f_sa[1] mode vector file ave.txt
+thermo_style custom step f_sa[1][2] f_sa[2][1]
+thermo_modify format float %.15g
+thermo 100
+"""
+
+
+def test_window_average_and_all_three_outputs(tmp_path):
+    """`average 10 5` at N = 100 is the mean of the samples at steps 60, 70, 80,
+    90, 100 of an instantaneous fix with N = 10; thermo, fix ave/time and fix
+    print (through a variable) read the same values."""
+    (tmp_path / "frag.in").write_text(FRAGMENT)
+    res = run("stress_packing.in", tmp_path, spec=tmp_path / "frag.in", steps=1000, every=500)
+    e10, e100 = read_table(tmp_path / "every10.txt"), read_table(tmp_path / "every100.txt")
+    by_step = {int(s): k for k, s in enumerate(e10["step"])}
+    checked = 0
+    for k, step in enumerate(e100["step"]):
+        window = [by_step[int(step) - m] for m in (40, 30, 20, 10, 0) if int(step) - m in by_step]
+        if len(window) < 5:
+            continue
+        for col in ("syy[Pa]", "mid_sxx[Pa]"):
+            want = e10[col][window].mean()
+            assert e100[col][k] == pytest.approx(want, rel=1e-12, abs=1e-9), (step, col)
+        checked += 1
+    assert checked >= 8
+    thermo = read_thermo(res.output)[-1]
+    rows = {int(s): k for k, s in enumerate(thermo["Step"])}
+    ave = _read_ave_vector(tmp_path / "ave.txt")
+    for k, step in enumerate(e100["step"]):
+        t = rows[int(step)]
+        assert thermo["sa[1][2]"][t] == pytest.approx(e100["syy[Pa]"][k], rel=1e-12)
+        assert thermo["sa[2][1]"][t] == pytest.approx(e100["mid_sxx[Pa]"][k], rel=1e-12, abs=1e-9)
+        assert ave[int(step)][0, 0] == pytest.approx(e100["syy[Pa]"][k], rel=1e-5)      # %g in the file
+        assert ave[int(step)][1, 1] == pytest.approx(e100["mid_sxx[Pa]"][k], rel=1e-5, abs=1e-3)
+    print(f"window means met to 1e-12 at {checked} outputs; thermo, fix ave/time and fix print agree")
+
+
+def _read_ave_vector(path) -> dict[int, np.ndarray]:
+    """fix ave/time mode vector file: {step: rows x columns}."""
+    blocks, lines = {}, [l.split() for l in open(path) if l.strip() and not l.startswith("#")]
+    k = 0
+    while k < len(lines):
+        step, n = int(lines[k][0]), int(lines[k][1])
+        blocks[step] = np.array([[float(v) for v in row[1:]] for row in lines[k + 1:k + 1 + n]])
+        k += 1 + n
+    return blocks
+
+
+def test_values_at_the_setup_step(tmp_path):
+    """A sample due at the first step of a run is taken in setup: thermo's step 0 shows it."""
+    (tmp_path / "thermo.in").write_text("thermo_style custom step f_s[1][1]\nthermo_modify format float %.15g\n")
+    res = run("stress_two_disks.in", tmp_path, spec=tmp_path / "thermo.in")
+    thermo = read_thermo(res.output)[0]
+    assert thermo["Step"][0] == 0
+    want = (2 * R - 1e-4) * KN * 1e-4 * math.cos(math.radians(30)) ** 2 / (0.1 * 0.08)
+    assert thermo["s[1][1]"][0] == pytest.approx(want, rel=1e-12)
+
+
+# --- errors -----------------------------------------------------------------------
+
+ERRORS = [
+    ("1", "Fix stress/region s: expected 'fix ID group stress/region N region-ID [region-ID ...] "
+          "[keyword value ...]', got 1 argument(s) after the style name"),
+    ("0 r1", "Fix stress/region s: N must be a positive integer, got '0'"),
+    ("ten r1", "Fix stress/region s: N must be a positive integer, got 'ten'"),
+    ("1 nope", "Fix stress/region s: region 'nope' does not exist"),
+    ("1 r1 r1", "Fix stress/region s: region 'r1' is given twice"),
+    ("1 rule contact", "Fix stress/region s: needs at least one region ID after N"),
+    ("1 r1 rule", "Fix stress/region s: keyword 'rule' needs 'contact', 'centres' or 'pfc'"),
+    ("1 r1 rule centers", "Fix stress/region s: keyword 'rule' needs 'contact', 'centres' or 'pfc', got 'centers'"),
+    ("10 r1 average 3", "Fix stress/region s: keyword 'average' needs Nevery Nrepeat"),
+    ("10 r1 average 0 2", "Fix stress/region s: keyword 'average': Nevery must be a positive integer, got '0'"),
+    ("10 r1 average 2 x", "Fix stress/region s: keyword 'average': Nrepeat must be a positive integer, got 'x'"),
+    ("10 r1 average 3 2", "Fix stress/region s: keyword 'average': N (10) must be a multiple of Nevery (3)"),
+    ("10 r1 average 2 6", "Fix stress/region s: keyword 'average': the window (Nrepeat-1)*Nevery = 10 must be "
+                          "shorter than N (10)"),
+    ("1 r1 walls maybe", "Fix stress/region s: keyword 'walls' needs 'yes' or 'no', got 'maybe'"),
+    ("1 r1 bonds", "Fix stress/region s: keyword 'bonds' needs 'yes' or 'no'"),
+    ("1 r1 pair no walls no bonds no", "Fix stress/region s: 'pair no', 'walls no' and 'bonds no' leave nothing "
+                                       "to measure"),
+    ("1 r1 volume r1", "Fix stress/region s: keyword 'volume' needs a region ID and a value (number or v_name)"),
+    ("1 r1 volume r2 0.5", "Fix stress/region s: keyword 'volume': region 'r2' is not one of this fix's regions"),
+    ("1 r1 volume r1 -2", "Fix stress/region s: keyword 'volume': the volume of region 'r1' must be a number > 0 "
+                          "or v_name, got '-2'"),
+    ("1 r1 volume r1 v_", "Fix stress/region s: keyword 'volume' got an empty variable name 'v_'"),
+    ("1 r1 volume r1 v_nope", "Fix stress/region s: variable 'nope' for the volume of region 'r1' does not exist"),
+    ("1 r1 volume r1 v_small", "Fix stress/region s: variable 'small' for the volume of region 'r1' is not an "
+                               "equal-style variable"),
+    ("1 r1 volume r1 v_neg", "Fix stress/region s: variable 'neg' for the volume of region 'r1' gives -1, must be > 0"),
+    ("1 r1 rule contact foo", "Fix stress/region s: unknown keyword 'foo'"),
+    ("1 p", "Fix stress/region s: region 'p' (style prism) has no volume this fix can compute; give it with "
+            "'volume p value'"),
+    ("1 mov", "Fix stress/region s: region 'mov' (style block, moving or varying) has no volume this fix can "
+              "compute; give it with 'volume mov value'"),
+    ("1 off", "Fix stress/region s: region 'off' does not reach the plane z = 0 of the 2D particles"),
+]
+
+
+@pytest.mark.parametrize("args,message", ERRORS, ids=[a for a, _ in ERRORS])
+def test_argument_errors(tmp_path, ranks, args, message):
+    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, args=args)
+    assert message in error_message(res)
+
+
+def test_error_without_granular_pair(tmp_path, ranks):
+    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, pair="pair_style none",
+              coeff="variable nothing equal 0")
+    assert ("Fix stress/region s: 'pair yes' needs pair_style gran, found 'none'; use 'pair no' to count only "
+            "walls and bonds") in error_message(res)
+
+
+def test_error_without_radius(tmp_path, ranks):
+    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, astyle="atomic",
+              props="mass 1 1.0", pair="pair_style none", coeff="variable nothing equal 0")
+    assert "Fix stress/region s: needs per-atom radius (atom_style granular or sphere)" in error_message(res)
+
+
+def test_error_with_respa(tmp_path, ranks):
+    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, extra="run_style respa 2 2")
+    assert "Fix stress/region s: run_style respa is not supported" in error_message(res)
+
+
+def test_regions_without_a_computable_volume_work_when_given_one(tmp_path, ranks):
+    """A prism and a moving block with 'volume': the run goes through, and the
+    moving block (same place as r1 at step 0..1: it moves 0.1 m/s) measures
+    what r1 measures."""
+    spec = write_spec(tmp_path, ["r1", "p", "mov"], every="1", columns=["particles", "solid", "V"])
+    run("stress_errors.in", tmp_path, np=ranks, args="1 r1 p mov volume p 0.125 volume mov 0.5",
+        extra=f"include {spec}")
+    out = read_spec(tmp_path / "stress.txt")
+    assert out["p_V"][-1] == 0.125 and out["mov_V"][-1] == 0.5 and out["r1_V"][-1] == 0.5
+    assert out["mov_particles"][-1] == out["r1_particles"][-1] == 1
+    # the disk inside r1 (radius 0.05): exact there, by quadrature in the moving block
+    assert out["r1_solid"][-1] == pytest.approx(math.pi * 0.05 ** 2 / 0.5, rel=1e-12)
+    assert out["mov_solid"][-1] == pytest.approx(out["r1_solid"][-1], rel=1e-12)
+    # the prism cuts the disk at its top edge y = 0.5: about half of it, by quadrature
+    assert out["p_solid"][-1] * 0.125 == pytest.approx(0.5 * math.pi * 0.05 ** 2, rel=0.02)
+
+
+def test_pair_no_counts_no_contacts(tmp_path):
+    spec = write_spec(tmp_path, ["r1"], columns=["sxx", "contacts", "particles", "solid"])
+    run("stress_two_disks.in", tmp_path, opts="pair no", spec=spec)
+    out = read_spec(tmp_path / "stress.txt")
+    assert out["r1_sxx"][-1] == 0.0 and out["r1_contacts"][-1] == 0.0
+    assert out["r1_particles"][-1] == 2 and out["r1_solid"][-1] > 0
