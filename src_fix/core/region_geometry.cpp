@@ -145,8 +145,15 @@ bool Shape::contains(double x, double y, double z) const {
 
 double Shape::particle_overlap(const double c[3], double r) const {
   switch (kind) {
-    case kRectangle: return disk_rectangle_overlap(c[0], c[1], r, lo[0], hi[0], lo[1], hi[1]);
-    case kCircle: return disk_disk_overlap(std::hypot(c[0] - centre[0], c[1] - centre[1]), r, radius);
+    case kRectangle:
+      if (c[0] - r >= lo[0] && c[0] + r <= hi[0] && c[1] - r >= lo[1] && c[1] + r <= hi[1]) return M_PI * r * r;
+      return disk_rectangle_overlap(c[0], c[1], r, lo[0], hi[0], lo[1], hi[1]);
+    case kCircle: {
+      const double dx = c[0] - centre[0], dy = c[1] - centre[1], d2 = dx * dx + dy * dy;
+      if (r <= radius && d2 <= (radius - r) * (radius - r)) return M_PI * r * r;  // no root, no arc
+      if (d2 >= (radius + r) * (radius + r)) return 0.0;
+      return disk_disk_overlap(std::sqrt(d2), r, radius);
+    }
     case kBall:
       return ball_ball_overlap(std::sqrt((c[0] - centre[0]) * (c[0] - centre[0]) +
                                          (c[1] - centre[1]) * (c[1] - centre[1]) +

@@ -25,6 +25,7 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <limits>
 
 #include "atom.h"
 #include "comm.h"
@@ -35,6 +36,8 @@
 #include "group.h"
 #include "input.h"
 #include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
 #include "pair_gran.h"
 #include "region.h"
 #include "soilbag_interactions.h"
@@ -286,21 +289,27 @@ void FixStressRegion::schedule(bigint from) {
 // Region geometry from the region's public data: its bounding box and, for a
 // cylinder, one inside() probe that tells its axis.  Anything else (or a region
 // that moves, varies or is 'side out') is tested point by point.
+// V uses the extents clipped to the box (so INF and EDGE bounds work).  The
+// shape for the particles' overlap is clipped the same way in non-periodic
+// dimensions; in a periodic one a region spanning the whole period is
+// unbounded (a disk reaching across the boundary re-enters on the other side).
 void FixStressRegion::classify(Domain &d) {
   Region *r = d.region;
   const bool two_d = domain->dimension == 2;
   d.known_shape = false;
   d.prefilter = r->bboxflag && r->interior && !r->dynamic_check();
-  if (d.prefilter) {
-    d.bb_lo[0] = r->extent_xlo; d.bb_lo[1] = r->extent_ylo; d.bb_lo[2] = r->extent_zlo;
-    d.bb_hi[0] = r->extent_xhi; d.bb_hi[1] = r->extent_yhi; d.bb_hi[2] = r->extent_zhi;
-  }
   if (!d.prefilter) return;
+  d.bb_lo[0] = r->extent_xlo; d.bb_lo[1] = r->extent_ylo; d.bb_lo[2] = r->extent_zlo;
+  d.bb_hi[0] = r->extent_xhi; d.bb_hi[1] = r->extent_yhi; d.bb_hi[2] = r->extent_zhi;
   const double *blo = domain->boxlo, *bhi = domain->boxhi;
-  double lo[3], hi[3];  // extents clipped to the box (so INF and EDGE bounds work)
+  const double inf = std::numeric_limits<double>::infinity();
+  double vlo[3], vhi[3], olo[3], ohi[3];
   for (int k = 0; k < 3; ++k) {
-    lo[k] = std::max(d.bb_lo[k], blo[k]);
-    hi[k] = std::min(d.bb_hi[k], bhi[k]);
+    vlo[k] = std::max(d.bb_lo[k], blo[k]);
+    vhi[k] = std::min(d.bb_hi[k], bhi[k]);
+    const bool spans = d.bb_lo[k] <= blo[k] && d.bb_hi[k] >= bhi[k];
+    olo[k] = domain->periodicity[k] ? (spans ? -inf : d.bb_lo[k]) : vlo[k];
+    ohi[k] = domain->periodicity[k] ? (spans ? inf : d.bb_hi[k]) : vhi[k];
   }
   auto reaches_plane = [&](double zlo, double zhi) {
     if (!(zlo <= 0.0 && zhi >= 0.0))
@@ -309,13 +318,10 @@ void FixStressRegion::classify(Domain &d) {
   core::Shape &s = d.shape;
   const std::string style = r->style;
   if (style == "block") {
-    if (two_d) {
-      reaches_plane(d.bb_lo[2], d.bb_hi[2]);
-      s.kind = core::Shape::kRectangle;
-    } else {
-      s.kind = core::Shape::kBox;
-    }
-    for (int k = 0; k < 3; ++k) { s.lo[k] = lo[k]; s.hi[k] = hi[k]; }
+    s.kind = two_d ? core::Shape::kRectangle : core::Shape::kBox;
+    if (two_d) reaches_plane(d.bb_lo[2], d.bb_hi[2]);
+    for (int k = 0; k < 3; ++k) { s.lo[k] = olo[k]; s.hi[k] = ohi[k]; }
+    d.shape_volume = (vhi[0] - vlo[0]) * (vhi[1] - vlo[1]) * (two_d ? 1.0 : vhi[2] - vlo[2]);
     d.known_shape = true;
   } else if (style == "sphere") {
     const double radius = 0.5 * (d.bb_hi[0] - d.bb_lo[0]);
@@ -330,6 +336,7 @@ void FixStressRegion::classify(Domain &d) {
       s.kind = core::Shape::kBall;
       s.radius = radius;
     }
+    d.shape_volume = s.volume();
     d.known_shape = true;
   } else if (style == "cylinder") {
     // The axis is the direction whose bounding-box "corner" probe lies inside:
@@ -344,41 +351,42 @@ void FixStressRegion::classify(Domain &d) {
       const int u = (a + 1) % 3, v = (a + 2) % 3;
       if (std::fabs(ext[u] - ext[v]) > 1e-9 * std::max(ext[u], ext[v])) continue;
       double p[3];
-      p[a] = std::max(mid[a], lo[a]);
-      p[a] = std::min(p[a], hi[a]);
+      p[a] = std::min(std::max(mid[a], vlo[a]), vhi[a]);
       p[u] = d.bb_lo[u] + 0.05 * ext[u];
       p[v] = d.bb_lo[v] + 0.05 * ext[v];
       if (!r->inside(p[0], p[1], p[2])) axis = a;
     }
     if (axis < 0) return;  // not recognised: point by point
     const double radius = 0.5 * ext[(axis + 1) % 3];
-    if (two_d) {
-      if (axis == 2) {
-        reaches_plane(d.bb_lo[2], d.bb_hi[2]);
-        s.kind = core::Shape::kCircle;
-        s.centre[0] = mid[0];
-        s.centre[1] = mid[1];
-        s.radius = radius;
-      } else {
-        // a cylinder lying in the plane: its section by z = 0 is a strip
-        const double zc = mid[2];
-        if (radius * radius <= zc * zc)
-          fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
-        const double half = std::sqrt(radius * radius - zc * zc);
-        const int across = axis == 0 ? 1 : 0;
-        s.kind = core::Shape::kRectangle;
-        s.lo[axis] = lo[axis];
-        s.hi[axis] = hi[axis];
-        s.lo[across] = mid[across] - half;
-        s.hi[across] = mid[across] + half;
-      }
+    const double length = vhi[axis] - vlo[axis];
+    if (two_d && axis == 2) {
+      reaches_plane(d.bb_lo[2], d.bb_hi[2]);
+      s.kind = core::Shape::kCircle;
+      s.centre[0] = mid[0];
+      s.centre[1] = mid[1];
+      s.radius = radius;
+      d.shape_volume = s.volume();
+    } else if (two_d) {
+      // a cylinder lying in the plane: its section by z = 0 is a strip
+      const double zc = mid[2];
+      if (radius * radius <= zc * zc)
+        fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
+      const double half = std::sqrt(radius * radius - zc * zc);
+      const int across = axis == 0 ? 1 : 0;
+      s.kind = core::Shape::kRectangle;
+      s.lo[axis] = olo[axis];
+      s.hi[axis] = ohi[axis];
+      s.lo[across] = mid[across] - half;
+      s.hi[across] = mid[across] + half;
+      d.shape_volume = length * 2.0 * half;
     } else {
       s.kind = core::Shape::kCylinder;
       s.axis = axis;
       for (int k = 0; k < 3; ++k) s.centre[k] = mid[k];
       s.radius = radius;
-      s.lo[axis] = lo[axis];
-      s.hi[axis] = hi[axis];
+      s.lo[axis] = olo[axis];
+      s.hi[axis] = ohi[axis];
+      d.shape_volume = M_PI * radius * radius * length;
     }
     d.known_shape = true;
   }
@@ -412,7 +420,7 @@ void FixStressRegion::sample() {
         fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id + "' gives " +
              number_text(d.volume) + ", must be > 0");
     } else {
-      d.volume = d.volume_given > 0.0 ? d.volume_given : d.shape.volume();
+      d.volume = d.volume_given > 0.0 ? d.volume_given : d.shape_volume;
     }
   }
 
@@ -420,27 +428,32 @@ void FixStressRegion::sample() {
   const int nall = atom->nlocal + atom->nghost;
   if (static_cast<int>(inside_.size()) < nall) inside_.resize(nall);
   double **x = atom->x;
+  const double *radius = atom->radius;
   const int *mask = atom->mask;
+  double rmax = 0.0;
   for (int i = 0; i < nall; ++i) {
     std::uint64_t bits = 0;
-    if (mask[i] & groupbit)
+    if (mask[i] & groupbit) {
       for (int k = 0; k < nd; ++k)
         if (point_in(domains_[k], x[i])) bits |= std::uint64_t(1) << k;
+      rmax = std::max(rmax, radius[i]);
+    }
     inside_[i] = bits;
   }
 
-  if (use_pair_) pair_pass();
-  source_pass();
   particle_pass();
+  if (use_pair_) pair_pass(rmax);
+  source_pass();
 
   // One reduction for all domains.
-  std::vector<double> local(nd * core::StressSums::kSize), total(local.size());
-  for (int k = 0; k < nd; ++k)
-    std::copy(domains_[k].sums.v, domains_[k].sums.v + core::StressSums::kSize, &local[k * core::StressSums::kSize]);
-  MPI_Allreduce(local.data(), total.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, world);
+  const int ns = core::StressSums::kSize;
+  reduce_.resize(2 * nd * ns);
+  double *local = reduce_.data(), *total = local + nd * ns;
+  for (int k = 0; k < nd; ++k) std::copy(domains_[k].sums.v, domains_[k].sums.v + ns, local + k * ns);
+  MPI_Allreduce(local, total, nd * ns, MPI_DOUBLE, MPI_SUM, world);
   for (int k = 0; k < nd; ++k) {
     Domain &d = domains_[k];
-    std::copy(&total[k * core::StressSums::kSize], &total[(k + 1) * core::StressSums::kSize], d.sums.v);
+    std::copy(total + k * ns, total + (k + 1) * ns, d.sums.v);
     d.window.add(core::normalise(d.sums, d.volume, rule_));
   }
 
@@ -456,14 +469,45 @@ void FixStressRegion::sample() {
 }
 
 // One extra force loop of the pair style, without applying forces or
-// touching the contact history (see the file header).
-void FixStressRegion::pair_pass() {
+// touching the contact history (see the file header).  When every domain has
+// a bounding box, the loop runs over the owned atoms within 2 r_max of one:
+// the others hold no contact with a centre or contact point inside.
+void FixStressRegion::pair_pass(double rmax) {
+  NeighList *list = pair_->list;
+  int *const all = list->ilist;
+  const int inum = list->inum;
+  bool subset = true;
+  for (const Domain &d : domains_) subset = subset && d.prefilter;
+  if (subset) {
+    const double m = 2.0 * rmax * std::max(1.0, neighbor->contactDistanceFactor);
+    const int dim = domain->dimension;
+    double **x = atom->x;
+    subset_.clear();
+    for (int ii = 0; ii < inum; ++ii) {
+      const double *xi = x[all[ii]];
+      for (const Domain &d : domains_) {
+        bool near = true;
+        for (int c = 0; c < dim && near; ++c) near = xi[c] >= d.bb_lo[c] - m && xi[c] <= d.bb_hi[c] + m;
+        if (near) {
+          subset_.push_back(all[ii]);
+          break;
+        }
+      }
+    }
+    subset = static_cast<int>(subset_.size()) < inum;
+  }
   ComputePairGranLocal *theirs = pair_->cpl();
   if (theirs) pair_->unregister_compute_pair_local(theirs);
   int dnum = 0;
   pair_->register_compute_pair_local(sink_, dnum);
   const int evflag = pair_->evflag, vflag_fdotr = pair_->vflag_fdotr;
+  if (subset) {
+    list->ilist = subset_.data();
+    list->inum = static_cast<int>(subset_.size());
+  }
   pair_->compute_pgl(0, 0);
+  list->ilist = all;
+  list->inum = inum;
   pair_->evflag = evflag;
   pair_->vflag_fdotr = vflag_fdotr;
   pair_->unregister_compute_pair_local(sink_);
@@ -536,34 +580,35 @@ void FixStressRegion::source_pass() {
 }
 
 // Per owned particle of the group: centre inside, full volume, part inside.
+// Most (particle, domain) pairs are far apart: the bounding-box test first.
 void FixStressRegion::particle_pass() {
   const int nlocal = atom->nlocal;
   const int dim = domain->dimension;
   double **x = atom->x;
   const double *radius = atom->radius;
   const int *mask = atom->mask;
-  for (int i = 0; i < nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
-    const double r = radius[i];
-    const double full = dim == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
-    for (size_t k = 0; k < domains_.size(); ++k) {
-      Domain &d = domains_[k];
-      const bool centre = (inside_[i] >> k) & 1u;
-      bool near = true;
-      if (d.prefilter)
-        for (int c = 0; c < dim; ++c)
-          if (x[i][c] + r < d.bb_lo[c] || x[i][c] - r > d.bb_hi[c]) near = false;
-      double part = 0.0;
-      if (near) {
-        if (d.known_shape) {
-          part = d.shape.particle_overlap(x[i], r);
-        } else {
-          part = full * core::particle_fraction_inside(x[i], r, dim, [&](double px, double py, double pz) {
-                   return d.region->match(px, py, pz) != 0;
-                 });
-        }
-      }
-      if (centre || part > 0.0) core::add_particle(d.sums, full, part, centre);
+  const std::uint64_t *inside = inside_.data();
+  for (size_t k = 0; k < domains_.size(); ++k) {
+    Domain &d = domains_[k];
+    const bool box = d.prefilter;
+    const double lo0 = d.bb_lo[0], lo1 = d.bb_lo[1], lo2 = d.bb_lo[2];
+    const double hi0 = d.bb_hi[0], hi1 = d.bb_hi[1], hi2 = d.bb_hi[2];
+    for (int i = 0; i < nlocal; ++i) {
+      if (!(mask[i] & groupbit)) continue;
+      const double *xi = x[i];
+      const double r = radius[i];
+      const bool centre = (inside[i] >> k) & 1u;
+      if (!centre && box &&
+          (xi[0] + r < lo0 || xi[0] - r > hi0 || xi[1] + r < lo1 || xi[1] - r > hi1 ||
+           (dim == 3 && (xi[2] + r < lo2 || xi[2] - r > hi2))))
+        continue;
+      const double full = dim == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
+      const double part =
+          d.known_shape ? d.shape.particle_overlap(xi, r)
+                        : full * core::particle_fraction_inside(xi, r, dim, [&](double px, double py, double pz) {
+                            return d.region->match(px, py, pz) != 0;
+                          });
+      core::add_particle(d.sums, full, part, centre);
     }
   }
 }
@@ -573,5 +618,6 @@ void FixStressRegion::particle_pass() {
 double FixStressRegion::compute_array(int i, int j) { return output_[i * ncols_ + j]; }
 
 double FixStressRegion::memory_usage() {
-  return static_cast<double>(inside_.capacity() * sizeof(std::uint64_t) + output_.size() * sizeof(double));
+  return static_cast<double>(inside_.capacity() * sizeof(std::uint64_t) + subset_.capacity() * sizeof(int) +
+                             (output_.size() + reduce_.capacity()) * sizeof(double));
 }

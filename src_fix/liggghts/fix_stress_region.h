@@ -46,7 +46,8 @@ class FixStressRegion : public Fix {
     std::string region_id;
     class Region *region = nullptr;
     bool known_shape = false;          // shape holds the region's geometry
-    soilbag::core::Shape shape;
+    soilbag::core::Shape shape;        // for the particles' overlap (see classify())
+    double shape_volume = 0.0;         // V of a known shape
     bool prefilter = false;            // points outside [bb_lo, bb_hi] are outside the region
     double bb_lo[3] = {0, 0, 0}, bb_hi[3] = {0, 0, 0};
     double volume_given = 0.0;         // keyword volume with a number (> 0), else 0
@@ -71,10 +72,12 @@ class FixStressRegion : public Fix {
   class PairContactSink *sink_;
   std::vector<soilbag::InteractionSource *> sources_;
   std::vector<std::uint64_t> inside_;   // per local+ghost atom: bit k = centre inside domain k
+  std::vector<double> reduce_;          // MPI buffers of the sums
+  std::vector<int> subset_;             // owned atoms near a domain (pair pass)
 
   void schedule(bigint from);
   void sample();
-  void pair_pass();
+  void pair_pass(double rmax);
   void source_pass();
   void particle_pass();
   bool point_in(const Domain &d, const double *p) const;

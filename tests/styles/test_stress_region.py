@@ -423,3 +423,15 @@ def test_pair_no_counts_no_contacts(tmp_path):
     out = read_spec(tmp_path / "stress.txt")
     assert out["r1_sxx"][-1] == 0.0 and out["r1_contacts"][-1] == 0.0
     assert out["r1_particles"][-1] == 2 and out["r1_solid"][-1] > 0
+
+
+def test_example_deck_writes_its_documented_columns(tmp_path):
+    from soilbag.runner import ROOT, run_deck
+    run_deck(ROOT / "decks" / "stress_region" / "in.stress_region", tmp_path, np=1,
+             variables={"libdir": ROOT / "decks" / "lib", "steps": 2000, "every": 1000, "out": tmp_path})
+    d = read_table(tmp_path / "stress.txt")
+    names = [f"{dom}_{c}" for dom in ("left", "middle", "right", "whole")
+             for c in ("sxx[Pa]", "syy[Pa]", "s1[Pa]", "s3[Pa]", "theta[deg]", "p[Pa]", "q[Pa]", "Z[-]", "solid[-]",
+                       "fa[-]")]
+    assert list(d) == ["step"] + names + ["plate[Pa]"]
+    assert np.all(d["whole_syy[Pa]"][1:] > 0) and d["whole_syy[Pa]"][-1] < d["plate[Pa]"][-1]
