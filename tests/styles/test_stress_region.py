@@ -417,6 +417,28 @@ def test_regions_without_a_computable_volume_work_when_given_one(tmp_path, ranks
     assert out["p_solid"][-1] * 0.125 == pytest.approx(0.5 * math.pi * 0.05 ** 2, rel=0.02)
 
 
+def test_volume_and_solid_fraction_of_each_region_style(tmp_path, ranks):
+    """V as the doc page's table has it, and the exact solid fraction, for disks
+    of radius 0.05 at (0.25, 0.5) and (0.75, 0.5) in a 1 x 1 box."""
+    regions = ["r1", "r2", "cx", "sz", "edge", "cz"]
+    spec = write_spec(tmp_path, regions, every="1", columns=["particles", "solid", "V"])
+    run("stress_errors.in", tmp_path, np=ranks, args="1 " + " ".join(regions), extra=f"include {spec}")
+    out = read_spec(tmp_path / "stress.txt")
+    disk = math.pi * 0.05 ** 2
+    want = {  # region: (V, particles with centre inside, particle area inside)
+        "r1": (0.5, 1, disk),                              # block [0,0.5] x [0,1]
+        "r2": (math.pi * 0.2 ** 2, 0, 0.0),                # circle r 0.2 at (0.5, 0.5): both disks outside
+        "cx": (0.4 * 0.2, 1, disk),                        # cylinder along x: strip [0.2,0.6] x [0.4,0.6]
+        "sz": (math.pi * (0.1 ** 2 - 0.06 ** 2), 1, disk),  # section at z = 0: radius 0.08
+        "edge": (1.0 * 0.5, 2, disk),                      # x EDGE..EDGE, y [0, 0.5]: half of each disk
+        "cz": (math.pi * 0.07 ** 2, 1, disk),              # cylinder along z, INF ends: circle r 0.07
+    }
+    for region, (V, n, area) in want.items():
+        assert out[f"{region}_V"][-1] == pytest.approx(V, rel=1e-12), region
+        assert out[f"{region}_particles"][-1] == n, region
+        assert out[f"{region}_solid"][-1] == pytest.approx(area / V, rel=1e-12, abs=1e-15), region
+
+
 def test_pair_no_counts_no_contacts(tmp_path):
     spec = write_spec(tmp_path, ["r1"], columns=["sxx", "contacts", "particles", "solid"])
     run("stress_two_disks.in", tmp_path, opts="pair no", spec=spec)
