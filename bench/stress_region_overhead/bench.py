@@ -1,10 +1,12 @@
-"""Cost of fix stress/region on the soilbag-sized scene (679 disks, 0.4 m x 0.1 m,
-three circular domains), one rank, evaluated every 100 steps and every step,
-beside LIGGGHTS' own compute stress/atom + compute reduce/region on the same
-three regions (read by fix ave/time at the same intervals).
+"""Cost of fix stress/region on the paper's scene (the prepared soilbag of
+decks/sample_prep: 180 bag disks, 479 soil disks, 0.4 m x 0.1 m; three circular
+domains), one rank, evaluated every 100 steps and every step, beside LIGGGHTS'
+own compute stress/atom + compute reduce/region on the same three regions (read
+by fix ave/time at the same intervals).
 
-All blocks run in one engine run after a settling warm-up, alternating with
-blocks without any measurement.  Reported per kind of block: the measuring
+The scene is prepared once (geometry generator + decks/sample_prep at 2 ranks,
+about 15 s) and kept in <out>/scene.  All blocks run in one engine run after a
+warm-up, alternating with blocks without any measurement.  Reported per kind of block: the measuring
 fix's own share of the loop time (`modify_timing on`: fix stress/region does
 its whole work, the extra pair loop included, inside its post_force; for the
 stock computes the time of the fix ave/time that invokes them, which misses
@@ -13,6 +15,8 @@ block without measurement just before it, and the cost per evaluation.
 """
 from __future__ import annotations
 
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -27,10 +31,25 @@ LABELS = {"fix100": "fix stress/region, every 100 steps", "fix1": "fix stress/re
           "stock1": "stress/atom + reduce/region, every step"}
 
 
+def prepare_scene(folder: Path, build: str) -> Path:
+    """The relaxed soilbag of decks/sample_prep (made once, then reused)."""
+    restart = folder / "soil_packed.restart"
+    if restart.exists():
+        return restart
+    folder.mkdir(parents=True, exist_ok=True)
+    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data")], check=True,
+                   env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")}, capture_output=True)
+    run_deck(ROOT / "decks" / "sample_prep" / "in.sample_prep", folder, np=2, build=build, timeout=3600,
+             variables={"libdir": ROOT / "decks" / "lib", "out": folder})
+    return restart
+
+
 def run(out: Path, build: str, quick: bool) -> str:
-    steps, reps, warmup = (1000, 1, 10000) if quick else (5000, 5, 20000)
+    steps, reps, warmup = (1000, 1, 1000) if quick else (5000, 5, 2000)
+    restart = prepare_scene(out / "scene", build)
     res = run_deck(HERE / "in.bench_stress", out, np=1, build=build, timeout=3600,
-                   variables={"libdir": ROOT / "decks" / "lib", "steps": steps, "reps": reps, "warmup": warmup})
+                   variables={"libdir": ROOT / "decks" / "lib", "steps": steps, "reps": reps, "warmup": warmup,
+                              "restart": restart})
     (out / "screen.txt").write_text(res.output)
     bl = blocks(out / "log.liggghts")
     rows = []
@@ -46,7 +65,7 @@ def run(out: Path, build: str, quick: bool) -> str:
                 ratios.append(b["loop"] / prev["loop"])
         rows.append((label, median(shares), median(ratios) - 1, median(per_eval), len(shares)))
     base = [b["loop"] / b["steps"] * 1e6 for b in bl if b["label"] == "without"]
-    text = ["## fix stress/region cost (679 disks, 2D, three domains, 1 rank)\n",
+    text = ["## fix stress/region cost (prepared soilbag, 659 disks, 2D, three domains, 1 rank)\n",
             "Command: `make bench` (or `bench/run_benchmarks.py --only stress_region_overhead`); "
             "goal <= 1 % of the step time at every 100 steps.\n",
             f"Step time without measurement: {median(base):.1f} us (median of {len(base)} blocks).\n",

@@ -273,7 +273,11 @@ void FixStressRegion::init() {
     error->warning(FLERR, text.c_str());
   }
 
-  if (!scheduled_ || next_sample_ < update->ntimestep) schedule(update->ntimestep);
+  // A window in progress continues into the next run; a schedule that this
+  // step no longer fits (a sample missed, or the step reset backwards) restarts.
+  const bigint now = update->ntimestep;
+  const bigint span = static_cast<bigint>(repeat_ - 1) * sample_every_;
+  if (!scheduled_ || next_sample_ < now || next_output_ > now + span + period_) schedule(now);
 }
 
 // The output step O (a multiple of N) whose window of samples O - (Nrepeat-1) Nevery,
@@ -470,8 +474,9 @@ void FixStressRegion::sample() {
 
 // One extra force loop of the pair style, without applying forces or
 // touching the contact history (see the file header).  When every domain has
-// a bounding box, the loop runs over the owned atoms within 2 r_max of one:
-// the others hold no contact with a centre or contact point inside.
+// a bounding box, the loop runs over the owned atoms within 2 r_max of one
+// (of the circle itself for a round domain): the others hold no contact with a
+// centre or a contact point inside.
 void FixStressRegion::pair_pass(double rmax) {
   NeighList *list = pair_->list;
   int *const all = list->ilist;
@@ -488,6 +493,11 @@ void FixStressRegion::pair_pass(double rmax) {
       for (const Domain &d : domains_) {
         bool near = true;
         for (int c = 0; c < dim && near; ++c) near = xi[c] >= d.bb_lo[c] - m && xi[c] <= d.bb_hi[c] + m;
+        if (near && d.known_shape && (d.shape.kind == core::Shape::kCircle || d.shape.kind == core::Shape::kBall)) {
+          double r2 = 0.0;  // round domains: the distance to the centre, not the box
+          for (int c = 0; c < dim; ++c) r2 += (xi[c] - d.shape.centre[c]) * (xi[c] - d.shape.centre[c]);
+          near = r2 <= (d.shape.radius + m) * (d.shape.radius + m);
+        }
         if (near) {
           subset_.push_back(all[ii]);
           break;

@@ -315,6 +315,42 @@ def test_window_average_and_all_three_outputs(tmp_path):
     print(f"window means met to 1e-12 at {checked} outputs; thermo, fix ave/time and fix print agree")
 
 
+SPLIT = """
+fix sa all stress/region 100 whole rule centres average 10 5
+fix sb all stress/region 10 whole rule centres
+variable a equal f_sa[1][2]
+variable b equal f_sb[1][2]
+fix pa all print 100 "$(step) ${a}" file a.txt screen no title "# step syy[Pa]"
+fix pb all print 10 "$(step) ${b}" file b.txt screen no title "# step syy[Pa]"
+run 1070
+run 230
+reset_timestep 0
+"""
+
+
+def test_window_continues_across_runs_and_restarts_after_reset_timestep(tmp_path):
+    """Runs of 1070 and 230 steps, then reset_timestep 0 and 300 more: the
+    window 1060..1100 spans the run boundary and is still the mean of its five
+    samples (none taken twice in the second run's setup); after the reset the
+    outputs at 100, 200, 300 come from fresh windows."""
+    (tmp_path / "frag.in").write_text(SPLIT)
+    run("stress_packing.in", tmp_path, spec=tmp_path / "frag.in", steps=300, every=100000)
+    a, b = read_table(tmp_path / "a.txt"), read_table(tmp_path / "b.txt")
+
+    def segments(t):  # split the printed series where the step goes back
+        cut = int(np.argmax(np.diff(t["step"]) < 0)) + 1
+        return [(t["step"][:cut], t["syy[Pa]"][:cut]), (t["step"][cut:], t["syy[Pa]"][cut:])]
+
+    checked = []
+    for (sa, va), (sb, vb) in zip(segments(a), segments(b)):
+        samples = dict(zip(sb.astype(int), vb))
+        for step, value in zip(sa.astype(int), va):
+            window = [samples[step - m] for m in (40, 30, 20, 10, 0)]
+            assert value == pytest.approx(np.mean(window), rel=1e-12, abs=1e-9), step
+            checked.append(step)
+    assert 1100 in checked and checked[-3:] == [100, 200, 300]
+
+
 def _read_ave_vector(path) -> dict[int, np.ndarray]:
     """fix ave/time mode vector file: {step: rows x columns}."""
     blocks, lines = {}, [l.split() for l in open(path) if l.strip() and not l.startswith("#")]
