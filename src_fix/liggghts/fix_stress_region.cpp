@@ -11,7 +11,8 @@
    computation used, so the forces are those applied (stock `compute
    pair/gran/local` runs at the end of the step, after the velocity update, so
    its velocity-dependent damping forces differ).  One more pair loop per
-   sample is the whole cost; on other steps post_force() returns at once.
+   sample, over the atoms near a domain, is most of the cost; on other steps
+   post_force() returns at once.
    Interactions of the package's own force styles (walls, bonds) come through
    soilbag::InteractionSource.  */
 
