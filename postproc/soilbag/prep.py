@@ -1,0 +1,65 @@
+"""Checks of a prepared soilbag sample (decks/sample_prep): porosity in the bag,
+coordination number, fabric anisotropy of the soil contacts, force ratio,
+soil pressure, and that every soil disk is inside the bag."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import Stadium
+from .readers import read_dump
+
+
+@dataclass
+class PrepSummary:
+    porosity: float          # 1 - soil disk area / bag inner area
+    coordination: float      # 2 x soil-soil contacts / soil disks
+    fabric: np.ndarray       # 2x2 fabric tensor of soil-soil contact normals, mean(n n)
+    anisotropy: float        # (F_xx - F_yy) / ((F_xx + F_yy) / 2)
+    size_factor: float       # final soil diameters / generator diameters
+    p_soil: float            # Pa
+    force_ratio: float
+    steps: int
+    outside: int             # soil disks whose centre is outside the bag's centreline (leaked)
+    d_min: float             # final soil diameters, m
+    d_max: float
+
+    def table(self) -> str:
+        rows = [("porosity (2D) [-]", f"{self.porosity:.4f}"),
+                ("coordination number, soil-soil [-]", f"{self.coordination:.2f}"),
+                ("fabric F_xx, F_yy [-]", f"{self.fabric[0, 0]:.4f}, {self.fabric[1, 1]:.4f}"),
+                ("fabric anisotropy (F_xx-F_yy)/mean [-]", f"{self.anisotropy:+.2%}"),
+                ("soil diameters [mm]", f"{1e3 * self.d_min:.2f} - {1e3 * self.d_max:.2f}"),
+                ("size factor after servo [-]", f"{self.size_factor:.6f}"),
+                ("mean soil pressure [Pa]", f"{self.p_soil:.0f}"),
+                ("force ratio [-]", f"{self.force_ratio:.2e}"),
+                ("steps", f"{self.steps}"),
+                ("soil disks outside the bag", f"{self.outside}")]
+        return "| quantity | value |\n|---|---|\n" + "\n".join(f"| {a} | {b} |" for a, b in rows) + "\n"
+
+
+def fabric_tensor(x1, y1, x2, y2) -> np.ndarray:
+    dx, dy = np.asarray(x2) - x1, np.asarray(y2) - y1
+    n = np.hypot(dx, dy)
+    nx, ny = dx / n, dy / n
+    return np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
+
+
+def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
+              xc: float = 0.0, yc: float = 0.0) -> PrepSummary:
+    folder = Path(folder)
+    atoms = read_dump(folder / "prep_atoms.dump")[-1]
+    contacts = read_dump(folder / "prep_contacts.dump")[-1]
+    state = np.loadtxt(folder / "prep_state.txt", ndmin=1)
+    soil = atoms["type"] == 2
+    inner = Stadium(B, H, xc, yc).inset(0.5 * d_bag)
+    r = atoms["radius"][soil]
+    porosity = 1 - np.sum(np.pi * r ** 2) / inner.area
+    F = fabric_tensor(contacts["c_pgl[1]"], contacts["c_pgl[2]"], contacts["c_pgl[4]"], contacts["c_pgl[5]"])
+    aniso = (F[0, 0] - F[1, 1]) / (0.5 * (F[0, 0] + F[1, 1]))
+    inside = Stadium(B, H, xc, yc).contains(atoms["x"][soil], atoms["y"][soil], 0.0)
+    return PrepSummary(porosity, 2 * len(contacts["c_pgl[1]"]) / soil.sum(), F, aniso, float(state[0]),
+                       float(state[1]), float(state[2]), int(state[3]), int(np.sum(~inside)),
+                       2 * r.min(), 2 * r.max())
