@@ -19,7 +19,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import blocks, median  # noqa: E402
-from soilbag.bagdata import hex_fill, stadium, write_data  # noqa: E402
+from soilbag.bagdata import hex_fill, outline, write_data  # noqa: E402
+from soilbag.geometry import Stadium  # noqa: E402
 from soilbag.runner import ROOT, run_deck  # noqa: E402
 
 NBONDS = 180
@@ -27,15 +28,16 @@ NBONDS = 180
 
 def scene(path: Path) -> int:
     """The bag on the stadium outline, soil (d = 8.6 mm) on a hexagonal lattice inside."""
-    bag = stadium(NBONDS, 0.05, 0.30)
-    soil = hex_fill(0.05, 0.30, 0.0089, 0.0025 + 0.0043 + 0.0005)
+    outline_ = Stadium(0.40, 0.10)
+    bag = outline(NBONDS, outline_)
+    soil = hex_fill(outline_, 0.0089, 0.0025 + 0.0043 + 0.0005)
     x = np.vstack([bag, soil])
     diam = [0.005] * len(bag) + [0.0086] * len(soil)
     dens = [440.0] * len(bag) + [2650.0] * len(soil)
     types = [1] * len(bag) + [2] * len(soil)
     bonds = [(k + 1, k % NBONDS + 2) for k in range(NBONDS - 1)] + [(NBONDS, 1)]
     write_data(path, x, diam, dens, ((-0.26, 0.26), (-0.08, 0.12), (-0.0025, 0.0025)), types=types,
-               bonds=bonds, ntypes=3, title="soilbag benchmark scene")
+               bonds=bonds, ntypes=2, title="soilbag benchmark scene")
     return len(x)
 
 

@@ -1,11 +1,12 @@
-"""Particles for bag decks: the paper's bag outline and LIGGGHTS data files.
+"""Particle sets for bag tests and benchmarks: bag outlines, a lattice of soil
+inside, and LIGGGHTS data files with velocities, spins and stock bonds.
 
-The bag of the paper (physics.md section 1, Eqs. 8-9) is a stadium: two
-semicircles of radius r0 joined by straight sides of length l0, perimeter
-L0 = 2 pi r0 + 2 l0.  Its particles sit on that outline at equal arc-length
-spacing.  LIGGGHTS' ``fix insert`` refuses 2D, so decks read their particles
-from data files written here (``write_data``), which also avoids the 2D
-pitfalls of ``write_data``/``read_data`` (see docs/fix_bag_chain.md).
+The paper's sample itself (soil grown to a target porosity) comes from
+``soilbag.geometry``; this module writes the simpler scenes that the tests and
+benchmarks of ``fix bag/chain`` need: particles with initial velocities and
+spins, and (``atom_style hybrid granular molecular``) a ``Bonds`` section for
+the comparison with LIGGGHTS' ``bond_style harmonic``.  ``fix insert`` refuses
+2D, so 2D decks read their particles from such files.
 """
 from __future__ import annotations
 
@@ -15,43 +16,26 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-
-def stadium(n: int, r0: float = 0.05, l0: float = 0.30, centre: Sequence[float] = (0.0, 0.0)) -> np.ndarray:
-    """n points (n x 2) evenly spaced in arc length on the stadium outline,
-    counterclockwise, the first at the left end of the bottom straight side."""
-    perimeter = 2 * math.pi * r0 + 2 * l0
-    pts = []
-    for k in range(n):
-        s = perimeter * k / n
-        if s < l0:
-            x, y = -0.5 * l0 + s, -r0
-        elif (s := s - l0) < math.pi * r0:
-            x, y = 0.5 * l0 + r0 * math.sin(s / r0), -r0 * math.cos(s / r0)
-        elif (s := s - math.pi * r0) < l0:
-            x, y = 0.5 * l0 - s, r0
-        else:
-            s -= l0
-            x, y = -0.5 * l0 - r0 * math.sin(s / r0), r0 * math.cos(s / r0)
-        pts.append((x + centre[0], y + centre[1]))
-    return np.array(pts)
+from .geometry import Stadium
 
 
-def inside_stadium(p: np.ndarray, r0: float, l0: float, margin: float = 0.0) -> np.ndarray:
-    """Whether points (m x 2, centred stadium) lie inside the outline shrunk by `margin`."""
-    x = np.clip(np.abs(p[:, 0]), None, 0.5 * l0)
-    dist = np.hypot(np.abs(p[:, 0]) - x, p[:, 1])
-    return dist <= r0 - margin
+def outline(n: int, stadium: Stadium) -> np.ndarray:
+    """n points (n x 2) evenly spaced in arc length on the stadium, in the order of
+    ``Stadium.point`` (counterclockwise from the middle of the bottom side)."""
+    return np.array([stadium.point(k * stadium.perimeter / n) for k in range(n)])
 
 
-def hex_fill(r0: float, l0: float, spacing: float, margin: float) -> np.ndarray:
-    """Centres of a hexagonal lattice (spacing) inside the stadium shrunk by margin."""
+def hex_fill(stadium: Stadium, spacing: float, margin: float) -> np.ndarray:
+    """Centres of a hexagonal lattice of the given spacing inside the stadium, at
+    least `margin` from its outline."""
+    r0, half = stadium.r0, 0.5 * stadium.l0
     rows = np.arange(-r0, r0 + 1e-12, spacing * math.sqrt(3) / 2)
     pts = []
     for j, y in enumerate(rows):
-        xs = np.arange(-0.5 * l0 - r0, 0.5 * l0 + r0 + 1e-12, spacing) + (0.5 * spacing if j % 2 else 0.0)
-        pts.extend((x, y) for x in xs)
+        xs = np.arange(-half - r0, half + r0 + 1e-12, spacing) + (0.5 * spacing if j % 2 else 0.0)
+        pts.extend((stadium.xc + x, stadium.yc + y) for x in xs)
     p = np.array(pts)
-    return p[inside_stadium(p, r0, l0, margin)]
+    return p[stadium.contains(p[:, 0], p[:, 1], margin)]
 
 
 def write_data(path: str | os.PathLike, x: np.ndarray, diameter: float | Sequence[float],

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from soilbag.bagdata import hex_fill, stadium, write_data
+from soilbag.bagdata import hex_fill, outline, write_data
+from soilbag.geometry import Stadium
 from soilbag.readers import read_dump, read_thermo
 
 # The paper's bag particles (physics.md section 4)
@@ -58,25 +59,26 @@ def thermo_blocks(folder: Path):
 
 
 def bag_data(path: Path, drift: float = 2.0, seed: int = 1, soil: bool = False) -> Path:
-    """The paper's bag (180 disks on the stadium r0 = 0.05, l0 = 0.30, type 1)
+    """The paper's bag (180 disks on the stadium B = 0.4, H = 0.1, type 1)
     with an outward push, random velocities and spins, and a drift along x that
     carries atoms across the rank boundary at x = 0; with `soil`, 9 mm disks
     (type 2, rho = 2650) on a hexagonal lattice inside, thrown at random."""
-    x = stadium(180, 0.05, 0.30)
+    bag = Stadium(0.40, 0.10)
+    x = outline(180, bag)
     gen = np.random.default_rng(seed)
     outward = x / np.linalg.norm(x, axis=1)[:, None]
     v = 0.05 * outward + 0.02 * gen.uniform(-1, 1, (180, 2)) + np.array([drift, 0.0])
     w = 5.0 * gen.uniform(-1, 1, 180)
     diam, dens, types = [D] * 180, [RHO] * 180, [1] * 180
     if soil:
-        s = hex_fill(0.05, 0.30, 0.0093, R + 0.0045 + 0.0005)
+        s = hex_fill(bag, 0.0093, R + 0.0045 + 0.0005)
         x = np.vstack([x, s])
         v = np.vstack([v, 0.5 * gen.uniform(-1, 1, (len(s), 2)) + np.array([drift, 0.0])])
         w = np.concatenate([w, np.zeros(len(s))])
         diam += [0.009] * len(s)
         dens += [2650.0] * len(s)
         types += [2] * len(s)
-    write_data(path, x, diam, dens, BOX2D, types=types, velocities=v, omegas=w, ntypes=3)
+    write_data(path, x, diam, dens, BOX2D, types=types, velocities=v, omegas=w, ntypes=2)
     return path
 
 

@@ -16,7 +16,8 @@ from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, LI
                                final_state, local_frames,
                                straight_chain, thermo_blocks, two_disks)
 from conftest import error_message, run
-from soilbag.bagdata import stadium, write_data
+from soilbag.bagdata import outline, write_data
+from soilbag.geometry import Stadium
 from soilbag.readers import read_dump, read_table
 
 KNA, KSA, KNI = KN * AREA, KS * AREA, KN * INERTIA
@@ -154,6 +155,14 @@ def test_series_chain_uniform_tension(tmp_path, ranks):
     assert th["frz[1]"] == pytest.approx(want, rel=1e-7)
     assert th["hold[1]"] == pytest.approx(-want, rel=1e-7)
     assert th["bag[2]"] == pytest.approx(want, rel=1e-7) and th["bag[3]"] == pytest.approx(want, rel=1e-7)
+    # the bonds through soilbag::InteractionSource into fix stress/region: sigma = (1/V) sum d f with d = xA - xB,
+    # f the force on A (compression positive), so a chain along x in tension T gives sxx = -T L / V
+    sxx, syy, sxy, nb = th["sxx"], th["syy"], th["sxy"], th["nb"]
+    length = (n - 1) * SPACING + delta
+    print(f"stress/region over the chain: sxx = {sxx:.9g} Pa (-T L / V = {-want * length / 1e-3:.9g}), {nb:.0f} bonds")
+    assert nb == n - 1
+    assert sxx == pytest.approx(-want * length / 1e-3, rel=1e-7)
+    assert abs(syy) < 1e-9 * abs(sxx) and abs(sxy) < 1e-9 * abs(sxx)
 
 
 def test_cantilever_tip_deflection(tmp_path, ranks):
@@ -524,8 +533,8 @@ def test_several_chains_from_ranges_and_files(tmp_path, ranks):
     """Two chains in one fix (one by ID range, one from an ID file): per-chain
     blocks of the global vector after the fix-wide one; the fix-wide block sums
     lengths, areas and counts and takes the tension extremes over both."""
-    a = stadium(60, 0.02, 0.05, centre=(-0.1, 0.0))
-    b = stadium(40, 0.015, 0.03, centre=(0.1, 0.02))
+    a = outline(60, Stadium(0.09, 0.04, -0.1, 0.0))
+    b = outline(40, Stadium(0.06, 0.03, 0.1, 0.02))
     x = np.vstack([a, b])
     gen = np.random.default_rng(8)
     write_data(tmp_path / "two_bags.data", x, D, RHO, BOX2D, velocities=0.05 * gen.uniform(-1, 1, (100, 2)))
@@ -560,3 +569,23 @@ def test_three_d_spheres_pulled_apart(tmp_path, ranks):
     print(f"3D: T = {rows['T'][0]:.12g} N (kn pi R^2 delta = {want:.12g})")
     assert rows["T"][0] == pytest.approx(want, rel=1e-9)
     assert th["fz1"] == pytest.approx(want, rel=1e-9) and th["fz2"] == pytest.approx(-want, rel=1e-9)
+
+
+def test_outline_include_matches_the_geometry_generator(tmp_path, ranks):
+    """decks/lib/bag_outline.in (create_atoms single in a loop) puts the bag atoms
+    where soilbag.geometry's Stadium does, IDs in the same order at any rank
+    count; the fix's perimeter, extents and area of that outline are Eqs. 8-9's
+    to the discretisation (chords of the arcs)."""
+    run("bag_chain_outline.in", tmp_path, np=ranks, libdir=LIBDIR)
+    f = read_dump(tmp_path / "outline.dump")[0].sorted_by("id")
+    st = Stadium(0.40, 0.10, 0.01, -0.02)
+    want = outline(180, st)
+    dev = max(np.abs(f["x"] - want[:, 0]).max(), np.abs(f["y"] - want[:, 1]).max())
+    t = {k: v[-1] for k, v in thermo_blocks(tmp_path)[-1].items()}
+    print(f"outline include vs geometry.Stadium: {dev:.1e} m; L = {t['bag[4]']:.6f} m (Eq. 8: {st.perimeter:.6f}), "
+          f"area {t['bag[9]']:.7f} m^2 (Eq. 9: {st.area:.7f}), B x H = {t['bag[7]']:.5f} x {t['bag[8]']:.5f} m")
+    assert dev < 1e-14
+    assert t["bag[4]"] == pytest.approx(t["bag[5]"], rel=1e-15)        # at creation L = L0
+    assert t["bag[4]"] == pytest.approx(st.perimeter, rel=2e-4)
+    assert t["bag[9]"] == pytest.approx(st.area, rel=1e-3)
+    assert t["bag[8]"] == pytest.approx(0.10, rel=1e-12)
