@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -263,6 +264,9 @@ void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::
       if (!soilbag::parse_long(arg[iarg + 2 + k], v) || v < 1)
         fail(label + ": atom IDs must be integers >= 1, got '" + arg[iarg + 2 + k] + "'");
     }
+    if (std::labs(last - first) + 1 > atom->natoms)
+      fail(label + ": the ID range " + arg[iarg + 2] + ".." + arg[iarg + 3] + " is longer than the number of atoms (" +
+           std::to_string(atom->natoms) + ")");
     const long step = last >= first ? 1 : -1;
     for (long t = first;; t += step) {
       list.push_back(t);

@@ -423,6 +423,7 @@ ERRORS = [
     ("1e8 1e7 chain ids 1 x open", P + "chain 1: atom IDs must be integers >= 1, got 'x'"),
     ("1e8 1e7 chain ids 0 2 open", P + "chain 1: atom IDs must be integers >= 1, got '0'"),
     ("1e8 1e7 chain ids 1 2 shut", P + "chain 1: expected 'closed' or 'open', got 'shut'"),
+    ("1e8 1e7 chain ids 1 9 open", P + "chain 1: the ID range 1..9 is longer than the number of atoms (3)"),
     ("1e8 1e7 chain ids 1 2 closed", P + "chain 1: a closed chain needs at least 3 atoms, got 2"),
     ("1e8 1e7 chain ids 1 1 open", P + "chain 1: an open chain needs at least 2 atoms, got 1"),
     (CHAIN + " length", P + "chain 1: 'length' needs a value"),
