@@ -460,7 +460,7 @@ def test_argument_errors(tmp_path, ranks, args, message):
 
 
 SETUP_ERRORS = [
-    (dict(group="all", args="1e8 1e7 chain ids 1 4 open"), P + "chain 1: atom ID 4 does not exist"),
+    (dict(group="all", args="1e8 1e7 chain ids 2 4 open"), P + "chain 1: atom ID 4 does not exist"),
     (dict(astyle="atomic", props="mass * 1.0"),
      P + "needs per-atom radius, mass, omega and torque (atom_style granular or sphere)"),
     (dict(map="atom_modify sort 0 0"),
