@@ -28,18 +28,19 @@ LOCAL = ["bond", "chain", "id1", "id2", "x", "y", "z", "angle", "r", "T", "Fs", 
 
 
 def two_disks(path: Path, offset=(SPACING, 0.0, 0.0), v2=(0.0, 0.0, 0.0), w2=(0.0, 0.0, 0.0),
-              box=BOX2D, r=R, origin=(0.0, 0.0, 0.0)) -> Path:
+              box=BOX2D, origin=(0.0, 0.0, 0.0)) -> Path:
+    """Two bag disks, atom 2 at `offset` from atom 1 with velocity v2 and spin w2."""
     x = np.array([origin, np.add(origin, offset)])
-    write_data(path, x, 2 * r, RHO, box, velocities=np.array([(0, 0, 0), v2]),
+    write_data(path, x, D, RHO, box, velocities=np.array([(0, 0, 0), v2]),
                omegas=np.array([(0, 0, 0), w2]))
     return path
 
 
 def straight_chain(path: Path, n: int, spacing: float = SPACING, velocities=None, omegas=None,
-                   box=BOX2D, x0: float = 0.0, bonds: bool = False) -> Path:
+                   box=BOX2D, x0: float = 0.0) -> Path:
+    """n bag disks in a row along x from x0, IDs 1..n."""
     x = np.column_stack([x0 + spacing * np.arange(n), np.zeros(n)])
-    write_data(path, x, D, RHO, box, velocities=velocities, omegas=omegas,
-               bonds=[(k + 1, k + 2) for k in range(n - 1)] if bonds else None)
+    write_data(path, x, D, RHO, box, velocities=velocities, omegas=omegas)
     return path
 
 
@@ -83,5 +84,5 @@ def bag_data(path: Path, drift: float = 2.0, seed: int = 1, soil: bool = False) 
 
 
 def final_state(folder: Path, name: str = "final.dump"):
-    frame = read_dump(folder / name)[-1].sorted_by("id")
-    return frame
+    """The last frame of a dump, sorted by atom ID."""
+    return read_dump(folder / name)[-1].sorted_by("id")

@@ -13,12 +13,11 @@ import numpy as np
 import pytest
 
 from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, LIBDIR, MASS, R, RHO, SPACING, bag_data,
-                               final_state, local_frames,
-                               straight_chain, thermo_blocks, two_disks)
+                               final_state, local_frames, straight_chain, thermo_blocks, two_disks)
 from conftest import error_message, run
 from soilbag.bagdata import outline, write_data
 from soilbag.geometry import Stadium
-from soilbag.readers import read_dump, read_table
+from soilbag.readers import read_dump
 
 KNA, KSA, KNI = KN * AREA, KS * AREA, KN * INERTIA
 
@@ -41,7 +40,8 @@ ORIGIN = (-0.5 * SPACING, 0.0, 0.0)
 
 
 def check_balance(th):
-    """Forces on the two disks are opposite; moments about the origin balance."""
+    """The forces on the two disks are opposite (the torques are checked against
+    their analytic values in each test)."""
     for c in ("x", "y"):
         assert th[f"f{c}1"] == pytest.approx(-th[f"f{c}2"], abs=1e-12)
 
