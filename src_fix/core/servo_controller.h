@@ -1,0 +1,117 @@
+// Force control of a rigid wall (PFC's wall servo) and a built-in cyclic load
+// program, engine-free.
+//
+// Servo law (physics.md section 5; Itasca PFC "servo-control" of walls):
+//     u = G (F_target - F_measured),   G = alpha / (K_c dt),   |u| <= v_max
+// with u the wall speed towards the particles (negative: away from them) and
+// K_c the summed normal stiffness of the wall's current contacts.  In one step
+// the wall then moves u dt, which changes the force of rigidly held contacts by
+// K_c u dt = alpha (F_target - F): a fraction alpha of the error is corrected
+// per step, whatever the stiffness or the number of contacts, so alpha in
+// (0, 1] is stable without tuning and the gain follows contacts as they come
+// and go.  Against a softer sample (stiffness K_s < K_c behind the contacts) the
+// error decays by (1 - alpha K_s / K_c) per step and a target ramp of rate R
+// is followed with the lag R K_c dt / (alpha K_s).  No division by the target:
+// a zero or near-zero target is as well defined as any other.  Without
+// contacts (K_c = 0) the wall approaches at a fixed speed while the target is
+// positive and stands still otherwise.
+#ifndef SOILBAG_CORE_SERVO_CONTROLLER_H
+#define SOILBAG_CORE_SERVO_CONTROLLER_H
+
+#include <string>
+
+namespace soilbag {
+namespace core {
+
+struct ServoGains {
+  double alpha = 0.5;     ///< fraction of the force error corrected per step, (0, 1]
+  double vmax = 0.1;      ///< speed limit (m/s)
+  double approach = 0.1;  ///< speed towards the particles while there is no contact (m/s)
+};
+
+inline bool servo_alpha_valid(double alpha) { return alpha > 0.0 && alpha <= 1.0; }
+
+/// Wall speed towards the particles for the next step (see the header comment).
+double servo_speed(double measured, double target, double kc, double dt, const ServoGains &gains);
+
+/// Phase codes of the load program (also the fix's output values).
+enum class LoadPhase : int {
+  kNone = 0,        ///< no program (another motion mode)
+  kPreload = 1,     ///< approaching and settling at the preload
+  kLoading = 2,     ///< ramp up to F_max
+  kHoldPeak = 3,    ///< hold at F_max
+  kUnloading = 4,   ///< ramp down to F_min
+  kHoldTrough = 5,  ///< hold at F_min
+  kDone = 6,        ///< program finished; the target stays at F_min
+};
+
+struct LoadProgramParams {
+  double preload = 0.0;       ///< preload force; 0 = no preload phase
+  double fmin = 0.0;          ///< trough force of every cycle
+  double fmax = 0.0;          ///< peak force of every cycle
+  int cycles = 1;
+  double rate = 2.4e4;        ///< loading and unloading rate (force per time)
+  double hold_peak = 0.0;     ///< time held at F_max in every cycle
+  double hold_trough = 0.0;   ///< time held at F_min at the end of every cycle
+  double hold_preload = 0.05; ///< time the force must stay within tolerance of the preload
+  double tolerance = 0.01;    ///< relative band around the preload that counts as reached
+};
+
+/// Empty if the parameters are usable, else what is wrong (for an error message).
+std::string validate(const LoadProgramParams &p);
+
+/// Preload, then `cycles` cycles: ramp from the current level (the preload in
+/// the first cycle, F_min later) to F_max at `rate`, hold, ramp down to F_min,
+/// hold.  The preload phase waits for the measured force (it ends once the
+/// force has stayed within `tolerance` of the preload for `hold_preload`), so
+/// it has no fixed length; from then on the program runs on time alone and
+/// lasts cycles_duration().
+class LoadProgram {
+ public:
+  /// What a restart needs to continue the program exactly.
+  struct State {
+    bool preloaded = false;  ///< the cycles have started
+    double settle = -1.0;    ///< time spent in the preload band so far, < 0 while outside
+    double t = 0.0;          ///< time since the cycles started
+  };
+
+  explicit LoadProgram(const LoadProgramParams &p = LoadProgramParams());
+
+  /// One step of length dt: advances the clock of the cycles.  Call before the
+  /// step's force is known; then observe() the force.
+  void advance(double dt);
+  /// Books the measured force of the step (preload detection).  dt: step length.
+  void observe(double measured, double dt);
+
+  double target() const;
+  LoadPhase phase() const;
+  int cycle() const;          ///< 0 during the preload, 1..N in the cycles, N when done
+  double progress() const;    ///< 0 during the preload, time fraction of the cycles, 1 when done
+  bool done() const { return state_.preloaded && state_.t >= total_; }
+  double cycles_duration() const { return total_; }
+  /// Time left in the cycles (the whole cycles_duration() while preloading).
+  double remaining() const;
+
+  const State &state() const { return state_; }
+  void set_state(const State &s) { state_ = s; }
+  const LoadProgramParams &params() const { return p_; }
+
+ private:
+  struct Position {
+    int cycle;
+    LoadPhase phase;
+    double target;
+  };
+  Position locate(double t) const;
+
+  LoadProgramParams p_;
+  State state_;
+  double first_cycle_;  // length of cycle 1 (starts from the preload)
+  double cycle_;        // length of each later cycle
+  double total_;
+};
+
+}  // namespace core
+}  // namespace soilbag
+
+#endif
