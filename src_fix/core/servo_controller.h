@@ -1,20 +1,25 @@
 // Force control of a rigid wall (PFC's wall servo) and a built-in cyclic load
 // program, engine-free.
 //
-// Servo law (physics.md section 5; Itasca PFC "servo-control" of walls):
-//     u = G (F_target - F_measured),   G = alpha / (K_c dt),   |u| <= v_max
-// with u the wall speed towards the particles (negative: away from them) and
-// K_c the summed normal stiffness of the wall's current contacts.  In one step
-// the wall then moves u dt, which changes the force of rigidly held contacts by
-// K_c u dt = alpha (F_target - F): a fraction alpha of the error is corrected
-// per step, whatever the stiffness or the number of contacts, so alpha in
-// (0, 1] is stable without tuning and the gain follows contacts as they come
-// and go.  Against a softer sample (stiffness K_s < K_c behind the contacts) the
-// error decays by (1 - alpha K_s / K_c) per step and a target ramp of rate R
-// is followed with the lag R K_c dt / (alpha K_s).  No division by the target:
-// a zero or near-zero target is as well defined as any other.  Without
-// contacts (K_c = 0) the wall approaches at a fixed speed while the target is
-// positive and stands still otherwise.
+// Servo law (physics.md section 5; Itasca PFC's servo-control of walls):
+//     u = G (F_target - F_measured),   G = alpha / (K_c dt + C_c),   |u| <= v_max
+// with u the wall speed towards the particles (negative: away from them), K_c
+// the summed normal stiffness and C_c the summed normal dashpot coefficient of
+// the wall's current contacts.  The wall speed enters the force of its
+// contacts twice: through the distance it moves in a step (K_c u dt) and
+// through the dashpots, which answer the speed at once (C_c u).  With this G a
+// wall speed u changes the force of rigidly held contacts by alpha (F_target -
+// F) in the next step: a fraction alpha of the error is corrected per step,
+// whatever the stiffness or the number of contacts, so alpha in (0, 1] is
+// stable without tuning and the gain follows contacts as they come and go.
+// (PFC's G = alpha / (K_c dt) is the undamped case; with damped contacts it
+// over-drives the dashpots: the error alternates in sign and grows once
+// G C_c > 1.)  Against a softer sample (stiffness K_s < K_c behind the
+// contacts, no dashpots) the error decays by (1 - alpha K_s / K_c) per step and
+// a target ramp of rate R is followed with the lag R K_c dt / (alpha K_s).  No
+// division by the target: a zero or near-zero target is as well defined as any
+// other.  Without contacts the wall approaches at a fixed speed while the
+// target is positive and stands still otherwise.
 #ifndef SOILBAG_CORE_SERVO_CONTROLLER_H
 #define SOILBAG_CORE_SERVO_CONTROLLER_H
 
@@ -31,8 +36,9 @@ struct ServoGains {
 
 inline bool servo_alpha_valid(double alpha) { return alpha > 0.0 && alpha <= 1.0; }
 
-/// Wall speed towards the particles for the next step (see the header comment).
-double servo_speed(double measured, double target, double kc, double dt, const ServoGains &gains);
+/// Wall speed towards the particles for the next step (see the header comment):
+/// kc, cc the summed stiffness and dashpot coefficient of the current contacts.
+double servo_speed(double measured, double target, double kc, double cc, double dt, const ServoGains &gains);
 
 /// Phase codes of the load program (also the fix's output values).
 enum class LoadPhase : int {
@@ -51,6 +57,7 @@ struct LoadProgramParams {
   double fmax = 0.0;          ///< peak force of every cycle
   int cycles = 1;
   double rate = 2.4e4;        ///< loading and unloading rate (force per time)
+  double smooth = 0.02;       ///< time over which each ramp's rate rises from 0 to `rate` (and falls back)
   double hold_peak = 0.0;     ///< time held at F_max in every cycle
   double hold_trough = 0.0;   ///< time held at F_min at the end of every cycle
   double hold_preload = 0.05; ///< time the force must stay within tolerance of the preload
@@ -62,7 +69,12 @@ std::string validate(const LoadProgramParams &p);
 
 /// Preload, then `cycles` cycles: ramp from the current level (the preload in
 /// the first cycle, F_min later) to F_max at `rate`, hold, ramp down to F_min,
-/// hold.  The preload phase waits for the measured force (it ends once the
+/// hold.  Each ramp's rate rises linearly from 0 to `rate` in the time
+/// `smooth`, stays, and falls back to 0 in the same time before the level is
+/// reached (a trapezoidal rate, so the target has no kinks: a proportional
+/// servo lags a ramp by a force proportional to the rate, and a rate that ends
+/// smoothly lets that lag die out before the hold).  A ramp of height dF lasts
+/// dF / rate + smooth.  The preload phase waits for the measured force (it ends once the
 /// force has stayed within `tolerance` of the preload for `hold_preload`), so
 /// it has no fixed length; from then on the program runs on time alone and
 /// lasts cycles_duration().
@@ -103,6 +115,9 @@ class LoadProgram {
     double target;
   };
   Position locate(double t) const;
+  double ramp_duration(double height) const { return height / p_.rate + p_.smooth; }
+  /// Level at time s into a ramp from `from` to `to` (either direction).
+  double ramp_level(double from, double to, double s) const;
 
   LoadProgramParams p_;
   State state_;

@@ -65,6 +65,11 @@ inline void cross3(const double *a, const double *b, double *c) {
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+/// Normal dashpot coefficient c_n = 2 beta sqrt(m k_n) of a particle of mass m.
+inline double wall_dashpot(const WallContactLaw &law, double mass) {
+  return law.beta > 0.0 ? 2.0 * law.beta * std::sqrt(mass * law.kn) : 0.0;
+}
+
 /// Lever arm from the centre to the contact point for overlap `delta`.
 inline double wall_lever(double radius, double delta, LeverArm rule) {
   return rule == LeverArm::kMidOverlap ? radius - 0.5 * delta : radius - delta;
@@ -86,7 +91,7 @@ inline bool wall_contact(const WallContactLaw &law, const double *n, const WallP
 
   const double vn = dot3(p.v_rel, n);
   double fn = law.kn * delta;
-  if (law.beta > 0.0) fn -= 2.0 * law.beta * std::sqrt(p.mass * law.kn) * vn;
+  fn -= wall_dashpot(law, p.mass) * vn;
   out.fn = fn > 0.0 ? fn : 0.0;  // no tension: a separating dashpot does not pull
 
   out.sliding = false;

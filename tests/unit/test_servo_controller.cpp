@@ -22,7 +22,7 @@ struct Plant {
 
 // One servo step: measure, decide, move (the order of fix wall/servo).
 double step(Plant &p, double target, double dt, const ServoGains &g) {
-  const double u = servo_speed(p.force(), target, p.contact_stiffness(), dt, g);
+  const double u = servo_speed(p.force(), target, p.contact_stiffness(), 0.0, dt, g);
   p.x += u * dt;
   return u;
 }
@@ -61,14 +61,42 @@ TEST(ServoSpeed, SofterSampleDecaysByAlphaKsOverKc) {
   EXPECT_NEAR((target - p.force()) / e0, std::pow(1.0 - 0.8 * 0.25, 50), 1e-12);
 }
 
+// Damped contacts: the force answers the wall speed at once through the
+// dashpots, F_n = K x_n + C u_(n-1) (rigidly held particles).  PFC's gain
+// alpha / (K dt) ignores C and drives a period-2 oscillation once it exceeds
+// 1/C; alpha / (K dt + C) converges for any C.
+TEST(ServoSpeed, DampedContactsNeedTheDashpotInTheGain) {
+  const double k = 4e6, c = 547.0, dt = 1e-5, target = 100.0;
+  auto run = [&](double cc_seen_by_servo) {
+    ServoGains g;
+    g.alpha = 0.5;
+    g.vmax = 1e9;
+    double x = 1e-5, u_prev = 0.0, worst_late = 0.0;
+    for (int n = 0; n < 4000; ++n) {
+      const double f = k * x + c * u_prev;
+      const double u = servo_speed(f, target, k, cc_seen_by_servo, dt, g);
+      x += u * dt;
+      u_prev = u;
+      if (n > 3000) worst_late = std::max(worst_late, std::fabs(target - f));
+    }
+    return worst_late;
+  };
+  EXPECT_GT(run(0.0), 1e3);     // undamped gain: diverging alternation
+  EXPECT_LT(run(c), 1e-9);      // dashpot in the gain: converged
+  // the slowest mode of the damped loop: z = ((1-a) + sqrt((1-a)^2 + 4 a r)) / 2, r = C / (K dt + C)
+  const double r = c / (k * dt + c), a = 0.5;
+  const double z = (1 - a + std::sqrt((1 - a) * (1 - a) + 4 * a * r)) / 2;
+  EXPECT_LT(z, 1.0);
+}
+
 TEST(ServoSpeed, SaturatesAtVmaxBothWays) {
   ServoGains g;
   g.alpha = 0.5;
   g.vmax = 0.02;
-  EXPECT_DOUBLE_EQ(servo_speed(0.0, 1e6, 1e7, 1e-5, g), 0.02);
-  EXPECT_DOUBLE_EQ(servo_speed(1e6, 0.0, 1e7, 1e-5, g), -0.02);
+  EXPECT_DOUBLE_EQ(servo_speed(0.0, 1e6, 1e7, 0.0, 1e-5, g), 0.02);
+  EXPECT_DOUBLE_EQ(servo_speed(1e6, 0.0, 1e7, 0.0, 1e-5, g), -0.02);
   // just inside the limit the law is linear
-  const double u = servo_speed(100.0, 101.0, 1e7, 1e-5, g);
+  const double u = servo_speed(100.0, 101.0, 1e7, 0.0, 1e-5, g);
   EXPECT_DOUBLE_EQ(u, 0.5 / (1e7 * 1e-5) * 1.0);
   EXPECT_LT(u, g.vmax);
 }
@@ -95,7 +123,7 @@ TEST(ServoSpeed, FollowsARampWithTheLagOfAProportionalLaw) {
 TEST(ServoSpeed, ZeroAndTinyTargetsAreWellDefined) {
   ServoGains g;
   for (double target : {0.0, 1e-300, -1e-300, 1e-12}) {
-    const double u = servo_speed(10.0, target, 1e7, 1e-5, g);
+    const double u = servo_speed(10.0, target, 1e7, 0.0, 1e-5, g);
     EXPECT_TRUE(std::isfinite(u));
     EXPECT_LT(u, 0.0);  // force above target: the wall backs off
   }
@@ -115,9 +143,9 @@ TEST(ServoSpeed, WithoutContactsApproachesAtTheApproachSpeed) {
   ServoGains g;
   g.approach = 0.03;
   g.vmax = 0.1;
-  EXPECT_DOUBLE_EQ(servo_speed(0.0, 5.0, 0.0, 1e-5, g), 0.03);
-  EXPECT_DOUBLE_EQ(servo_speed(0.0, 0.0, 0.0, 1e-5, g), 0.0);
-  EXPECT_DOUBLE_EQ(servo_speed(0.0, -5.0, 0.0, 1e-5, g), 0.0);
+  EXPECT_DOUBLE_EQ(servo_speed(0.0, 5.0, 0.0, 0.0, 1e-5, g), 0.03);
+  EXPECT_DOUBLE_EQ(servo_speed(0.0, 0.0, 0.0, 0.0, 1e-5, g), 0.0);
+  EXPECT_DOUBLE_EQ(servo_speed(0.0, -5.0, 0.0, 0.0, 1e-5, g), 0.0);
   // From a gap: approach, touch, settle on the target.
   Plant p{1e7, 1e7};
   p.x = -1e-4;
@@ -142,6 +170,7 @@ LoadProgramParams paper_program() {
   p.hold_peak = 0.1;
   p.hold_trough = 0.2;
   p.hold_preload = 0.01;
+  p.smooth = 0.0;  // linear ramps: the timeline by hand; smoothing has its own tests
   return p;
 }
 
@@ -208,6 +237,45 @@ TEST(LoadProgram, FirstCycleStartsFromThePreloadLaterOnesFromTheMinimum) {
   const LoadProgram prog(p);
   EXPECT_NEAR(prog.cycles_duration(), (23600.0 + 23200.0) / 2.32e4 + 0.3 + 2 * 2.3, 1e-12);
   EXPECT_NEAR(after_preload(p, 0.5, 1e-5).target(), 400.0 + 0.5 * 2.32e4, 1e-6);
+}
+
+TEST(LoadProgram, SmoothRampsHaveATrapezoidalRate) {
+  LoadProgramParams p = paper_program();
+  p.smooth = 0.05;
+  p.cycles = 1;
+  const LoadProgram prog(p);
+  const double b = 0.05, R = 2.32e4;
+  // each ramp lasts dF / R + b
+  EXPECT_NEAR(prog.cycles_duration(), 2 * (23200.0 / R + b) + 0.3, 1e-12);
+  const double dt = 1e-5;
+  // sample the first ramp: level continuous, rate continuous, never above R,
+  // R s^2 / (2b) at the start, F_max - R (T - s)^2 / (2b) at the end
+  const double T = 23200.0 / R + b;
+  double last = 800.0, last_rate = 0.0, worst_jump = 0.0, top_rate = 0.0;
+  for (double s : {0.01, 0.03, 0.5, T - 0.02}) {
+    const LoadProgram q = after_preload(p, s, dt);
+    if (s < b) EXPECT_NEAR(q.target(), 800.0 + R * s * s / (2 * b), 1e-6) << s;
+    else if (s > T - b) EXPECT_NEAR(q.target(), 24000.0 - R * (T - s) * (T - s) / (2 * b), 1e-6) << s;
+    else EXPECT_NEAR(q.target(), 800.0 + R * (s - b / 2), 1e-6) << s;
+  }
+  LoadProgram q(p);
+  q.set_state({true, -1.0, 0.0});
+  for (long n = 0; n < std::lround(T / dt) + 10; ++n) {
+    q.advance(dt);
+    const double rate = (q.target() - last) / dt;
+    worst_jump = std::max(worst_jump, std::fabs(rate - last_rate));
+    top_rate = std::max(top_rate, rate);
+    last = q.target();
+    last_rate = rate;
+  }
+  EXPECT_LE(top_rate, R * (1 + 1e-6));
+  EXPECT_GE(top_rate, R * (1 - 1e-6));
+  EXPECT_LE(worst_jump, R * dt / b * 1.01 + 1e-6);  // rate changes by at most R dt / b per step
+  EXPECT_EQ(q.phase(), LoadPhase::kHoldPeak);
+  EXPECT_EQ(q.target(), 24000.0);
+  // too long a blend for the ramps is refused
+  p.smooth = 1.5;
+  EXPECT_EQ(validate(p), "smooth 1.5 must not exceed the shortest ramp's time at full rate, 1");
 }
 
 TEST(LoadProgram, ProgressRunsFromZeroToOneAndTheEndIsKnown) {
@@ -284,8 +352,10 @@ TEST(LoadProgram, StateRoundTripContinuesIdentically) {
 // The program driving the servo on a plant: the force follows the target with
 // the proportional lag, and the plateaus are reached exactly.
 TEST(LoadProgram, DrivesTheServoOnAPlant) {
+  for (double smooth : {0.0, 0.02}) {
   LoadProgramParams p = paper_program();
   p.cycles = 1;
+  p.smooth = smooth;
   LoadProgram prog(p);
   ServoGains g;
   g.alpha = 0.5;
@@ -305,12 +375,20 @@ TEST(LoadProgram, DrivesTheServoOnAPlant) {
     if (ph == LoadPhase::kLoading || ph == LoadPhase::kUnloading) worst_ramp = std::max(worst_ramp, err);
     if (ph == LoadPhase::kHoldPeak || ph == LoadPhase::kHoldTrough)
       worst_plateau = std::max(worst_plateau, err / prog.target());
-    plant.x += servo_speed(f, prog.target(), plant.contact_stiffness(), dt, g) * dt;
+    plant.x += servo_speed(f, prog.target(), plant.contact_stiffness(), 0.0, dt, g) * dt;
     ++n;
   }
   ASSERT_TRUE(prog.done());
   const double lag = p.rate * 8e8 * dt / (0.5 * 2e8);
   EXPECT_LE(worst_ramp, lag * (1 + 1e-6) + 1e-6);
   EXPECT_GE(worst_ramp, 0.99 * lag);
-  EXPECT_LE(worst_plateau, lag / 800.0 + 1e-9);  // the lag at the end of a ramp, then decays
+  if (smooth == 0.0) {
+    EXPECT_LE(worst_plateau, lag / 800.0 + 1e-9);  // the lag at the end of a ramp, then decays
+    EXPECT_GE(worst_plateau, 0.5 * lag / 800.0);
+  } else {
+    // the lag follows the rate down during the blend: time constant tau = K_c dt/(alpha K_s)
+    const double tau = 8e8 * dt / (0.5 * 2e8);
+    EXPECT_LE(worst_plateau, 2.0 * p.rate * tau * tau / smooth / 800.0);
+  }
+  }
 }

@@ -1,0 +1,682 @@
+/* fix wall/servo: a rigid plane wall normal to x, y or z that acts on the
+   particles of a group on one side of it.
+
+   Step order (post_force, after the pair forces):
+     1. move the wall: servo modes by the velocity decided last step, the
+        variable modes by their variable, so the wall position and the particle
+        positions belong to the same time;
+     2. contact forces of the particles near the wall (src_fix/core/wall_contact.h);
+     3. servo modes: sum the normal force and contact stiffness over all ranks,
+        advance the load program, decide the velocity for the next step
+        (src_fix/core/servo_controller.h).
+   In setup() the same runs without moving the wall or advancing histories, and
+   keeps a velocity already decided for this step (restart or consecutive runs),
+   so a restarted run continues the uninterrupted one. */
+
+#include "fix_wall_servo.h"
+
+#include <mpi.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "input.h"
+#include "memory.h"
+#include "modify.h"
+#include "neighbor.h"
+#include "output.h"
+#include "style_args.h"
+#include "update.h"
+#include "variable.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+namespace core = soilbag::core;
+
+namespace {
+
+const char *const kStyle = "wall/servo";
+const char *const kUsage =
+    "expected 'fix ID group wall/servo axis position side kn value [kt value] [mu value] [beta value] "
+    "[type T ...] motion [keywords]'";
+constexpr int kNumOutputs = 11;
+constexpr int kLocalColumns = 10;  // tag, particle centre (3), contact point (3), force on the particle (3)
+constexpr int kRestartSize = 10;   // doubles of the global restart record
+
+std::string number_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool is_motion(const char *s) {
+  return !std::strcmp(s, "fixed") || !std::strcmp(s, "velocity") || !std::strcmp(s, "position") ||
+         !std::strcmp(s, "servo");
+}
+
+bool is_program_keyword(const char *s) {
+  static const char *const keys[] = {"max", "min", "preload", "cycles", "rate", "smooth", "hold_peak",
+                                     "hold_trough", "hold_preload", "tolerance"};
+  for (const char *k : keys)
+    if (!std::strcmp(s, k)) return true;
+  return false;
+}
+
+}  // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
+    : Fix(lmp, narg, arg), axis_(1), side_(1.0), pos_(0.0), vel_(0.0), vel_step_(-1), motion_(kFixed),
+      var_index_(-1), approach_set_(false), area_(0.0), area_from_box_(true),
+      lever_rule_(core::LeverArm::kMidOverlap), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
+      force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0) {
+  for (int k = 0; k < kNumSums; ++k) local_[k] = total_[k] = 0.0;
+  const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
+
+  if (narg < 8)
+    fail(std::string(kUsage) + ", got " + std::to_string(narg - 3) + " argument(s) after the style name");
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    fail("needs per-atom radius, mass, omega and torque (atom_style granular or sphere)");
+
+  if (!std::strcmp(arg[3], "x")) axis_ = 0;
+  else if (!std::strcmp(arg[3], "y")) axis_ = 1;
+  else if (!std::strcmp(arg[3], "z")) axis_ = 2;
+  else fail(std::string("axis must be x, y or z, got '") + arg[3] + "'");
+  if (domain->dimension == 2 && axis_ == 2) fail("axis z is not allowed in 2D (the wall must be normal to x or y)");
+  pos_ = args.number(arg[4], "position");
+  if (!std::strcmp(arg[5], "above")) side_ = 1.0;
+  else if (!std::strcmp(arg[5], "below")) side_ = -1.0;
+  else fail(std::string("side must be 'above' or 'below' (where the particles are), got '") + arg[5] + "'");
+  normal_[0] = normal_[1] = normal_[2] = 0.0;
+  normal_[axis_] = side_;
+
+  int iarg = 6;
+  parse_contact(iarg, narg, arg);
+
+  // motion
+  if (iarg >= narg)
+    fail("expected a motion (fixed, velocity v_name, position v_name, servo target v_name or servo program ...) "
+         "after the contact keywords");
+  const char *word = arg[iarg];
+  auto variable_arg = [&](int at, const std::string &what) {
+    if (at >= narg || std::strncmp(arg[at], "v_", 2) != 0 || !arg[at][2])
+      fail("motion '" + what + "' needs an equal-style variable v_name, got '" + (at < narg ? arg[at] : "") + "'");
+    var_name_ = arg[at] + 2;
+  };
+  if (!std::strcmp(word, "fixed")) {
+    motion_ = kFixed;
+    iarg += 1;
+  } else if (!std::strcmp(word, "velocity")) {
+    motion_ = kVelocity;
+    variable_arg(iarg + 1, "velocity");
+    iarg += 2;
+  } else if (!std::strcmp(word, "position")) {
+    motion_ = kPosition;
+    variable_arg(iarg + 1, "position");
+    iarg += 2;
+  } else if (!std::strcmp(word, "servo")) {
+    if (iarg + 1 < narg && !std::strcmp(arg[iarg + 1], "target")) {
+      motion_ = kServoTarget;
+      variable_arg(iarg + 2, "servo target");
+      iarg += 3;
+    } else if (iarg + 1 < narg && !std::strcmp(arg[iarg + 1], "program")) {
+      motion_ = kServoProgram;
+      iarg += 2;
+    } else {
+      fail(std::string("motion 'servo' needs 'target v_name' or 'program ...', got '") +
+           (iarg + 1 < narg ? arg[iarg + 1] : "") + "'");
+    }
+  } else {
+    fail(std::string("expected a motion (fixed, velocity v_name, position v_name, servo target v_name or servo "
+                     "program ...), got '") + word + "'");
+  }
+  parse_keywords(iarg, narg, arg);
+
+  vector_flag = 1;
+  size_vector = kNumOutputs;
+  global_freq = 1;
+  extvector = -1;
+  extlist = new int[kNumOutputs]{0, 0, 1, 1, 1, 0, 1, 0, 0, 0, 1};
+  local_flag = 1;
+  size_local_cols = kLocalColumns;
+  size_local_rows = 0;
+  local_freq = 1;
+  restart_global = 1;
+  restart_peratom = 1;
+  create_attribute = 1;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(0);
+  atom->add_callback(1);
+  for (int i = 0; i < atom->nlocal; ++i) shear_[i][0] = shear_[i][1] = shear_[i][2] = 0.0;
+}
+
+FixWallServo::~FixWallServo() {
+  atom->delete_callback(id, 0);
+  atom->delete_callback(id, 1);
+  memory->destroy(shear_);
+  memory->destroy(local_array_);
+  delete[] extlist;
+}
+
+void FixWallServo::fail(const std::string &msg) const { soilbag::StyleArgs(lmp, "Fix", kStyle, id).fail(msg); }
+
+// Contact keywords: defaults for every type first, then 'type T' blocks whose
+// omitted values take the defaults.  Ends at the motion keyword.
+void FixWallServo::parse_contact(int &iarg, int narg, char **arg) {
+  const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
+  const int ntypes = atom->ntypes;
+  if (iarg >= narg || std::strcmp(arg[iarg], "kn") != 0)
+    fail(std::string("expected 'kn value' (normal stiffness) after the side, got '") + (iarg < narg ? arg[iarg] : "") +
+         "'");
+  core::WallContactLaw defaults;
+  std::vector<core::WallContactLaw> per_type(ntypes + 1);
+  // which values a type block set: bit 0 kn, 1 kt, 2 mu, 3 beta
+  std::vector<int> set(ntypes + 1, 0);
+  std::vector<bool> seen(ntypes + 1, false);
+  int current = 0;  // 0: the defaults block
+  while (iarg < narg && !is_motion(arg[iarg])) {
+    const char *key = arg[iarg];
+    if (!std::strcmp(key, "type")) {
+      if (iarg + 1 >= narg) fail("keyword 'type' needs an atom type");
+      long t = 0;
+      if (!soilbag::parse_long(arg[iarg + 1], t) || t < 1 || t > ntypes)
+        fail("keyword 'type': atom type must be an integer in 1.." + std::to_string(ntypes) + ", got '" +
+             arg[iarg + 1] + "'");
+      if (seen[t]) fail("keyword 'type': type " + std::to_string(t) + " is given twice");
+      seen[t] = true;
+      current = static_cast<int>(t);
+      iarg += 2;
+      continue;
+    }
+    int bit = -1;
+    if (!std::strcmp(key, "kn")) bit = 0;
+    else if (!std::strcmp(key, "kt")) bit = 1;
+    else if (!std::strcmp(key, "mu")) bit = 2;
+    else if (!std::strcmp(key, "beta")) bit = 3;
+    if (bit < 0)
+      fail(std::string("unknown keyword '") + key +
+           "' before the motion (expected kn, kt, mu, beta, type or a motion: fixed, velocity, position, servo)");
+    if (iarg + 1 >= narg) fail(std::string("keyword '") + key + "' needs a value");
+    const std::string where = current ? " for type " + std::to_string(current) : std::string();
+    const double v = args.number(arg[iarg + 1], key + where);
+    if (bit == 0 && !(v > 0.0)) fail("kn" + where + " must be > 0, got " + arg[iarg + 1]);
+    if (bit > 0 && !(v >= 0.0)) fail(std::string(key) + where + " must be >= 0, got " + arg[iarg + 1]);
+    core::WallContactLaw &law = current ? per_type[current] : defaults;
+    double *slot[4] = {&law.kn, &law.kt, &law.mu, &law.beta};
+    *slot[bit] = v;
+    if (current) set[current] |= 1 << bit;
+    iarg += 2;
+  }
+  law_.assign(ntypes + 1, defaults);
+  for (int t = 1; t <= ntypes; ++t) {
+    if (set[t] & 1) law_[t].kn = per_type[t].kn;
+    if (set[t] & 2) law_[t].kt = per_type[t].kt;
+    if (set[t] & 4) law_[t].mu = per_type[t].mu;
+    if (set[t] & 8) law_[t].beta = per_type[t].beta;
+  }
+}
+
+void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
+  const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
+  const bool servo = motion_ == kServoTarget || motion_ == kServoProgram;
+  core::LoadProgramParams prog;
+  bool have_max = false, have_preload = false;
+  double length = -1.0, area = -1.0;
+  while (iarg < narg) {
+    const char *key = arg[iarg];
+    if (iarg + 1 >= narg) fail(std::string("keyword '") + key + "' needs a value");
+    const char *val = arg[iarg + 1];
+    if (is_program_keyword(key) && motion_ != kServoProgram)
+      fail(std::string("keyword '") + key + "' belongs to 'servo program'");
+    if (!std::strcmp(key, "alpha") || !std::strcmp(key, "vmax") || !std::strcmp(key, "approach")) {
+      if (!servo) fail(std::string("keyword '") + key + "' needs a servo motion ('servo target' or 'servo program')");
+      const double v = args.number(val, key);
+      if (!std::strcmp(key, "alpha")) {
+        if (!core::servo_alpha_valid(v)) fail(std::string("alpha must be in (0,1], got ") + val);
+        gains_.alpha = v;
+      } else if (!(v > 0.0)) {
+        fail(std::string(key) + " must be > 0, got " + val);
+      } else if (!std::strcmp(key, "vmax")) {
+        gains_.vmax = v;
+      } else {
+        gains_.approach = v;
+        approach_set_ = true;
+      }
+    } else if (!std::strcmp(key, "length")) {
+      if (domain->dimension != 2) fail("keyword 'length' is for 2D; use 'area' in 3D");
+      length = args.number(val, "length");
+      if (!(length > 0.0)) fail(std::string("length must be > 0, got ") + val);
+    } else if (!std::strcmp(key, "area")) {
+      if (domain->dimension != 3) fail("keyword 'area' is for 3D; use 'length' in 2D");
+      area = args.number(val, "area");
+      if (!(area > 0.0)) fail(std::string("area must be > 0, got ") + val);
+    } else if (!std::strcmp(key, "contact_point")) {
+      if (!std::strcmp(val, "mid")) lever_rule_ = core::LeverArm::kMidOverlap;
+      else if (!std::strcmp(val, "wall")) lever_rule_ = core::LeverArm::kWallPlane;
+      else fail(std::string("keyword 'contact_point' needs 'mid' or 'wall', got '") + val + "'");
+    } else if (!std::strcmp(key, "cycles")) {
+      const long n = args.integer(val, "cycles");
+      if (n < 1) fail(std::string("cycles must be >= 1, got ") + val);
+      prog.cycles = static_cast<int>(n);
+    } else if (is_program_keyword(key)) {
+      const double v = args.number(val, key);
+      if (!std::strcmp(key, "max")) { prog.fmax = v; have_max = true; }
+      else if (!std::strcmp(key, "min")) prog.fmin = v;
+      else if (!std::strcmp(key, "preload")) { prog.preload = v; have_preload = true; }
+      else if (!std::strcmp(key, "rate")) prog.rate = v;
+      else if (!std::strcmp(key, "smooth")) prog.smooth = v;
+      else if (!std::strcmp(key, "hold_peak")) prog.hold_peak = v;
+      else if (!std::strcmp(key, "hold_trough")) prog.hold_trough = v;
+      else if (!std::strcmp(key, "hold_preload")) prog.hold_preload = v;
+      else prog.tolerance = v;
+    } else {
+      fail(std::string("unknown keyword '") + key + "'");
+    }
+    iarg += 2;
+  }
+  if (!approach_set_) gains_.approach = gains_.vmax;
+  if (motion_ == kServoProgram) {
+    if (!have_max) fail("'servo program' needs keyword 'max' (the peak force)");
+    if (!have_preload) prog.preload = prog.fmin;
+    const std::string problem = core::validate(prog);
+    if (!problem.empty()) fail("servo program: " + problem);
+    program_ = core::LoadProgram(prog);
+  }
+  if (length > 0.0) { area_ = length; area_from_box_ = false; }  // 2D: length x 1 m of thickness
+  if (area > 0.0) { area_ = area; area_from_box_ = false; }
+}
+
+int FixWallServo::setmask() { return PRE_NEIGHBOR | POST_FORCE; }
+
+/* ---------------------------------------------------------------------- */
+
+void FixWallServo::init() {
+  if (std::strncmp(update->integrate_style, "respa", 5) == 0) fail("run_style respa is not supported");
+  if (!var_name_.empty()) {
+    var_index_ = input->variable->find(const_cast<char *>(var_name_.c_str()));
+    if (var_index_ < 0) fail("variable '" + var_name_ + "' does not exist");
+    if (!input->variable->equalstyle(var_index_))
+      fail("variable '" + var_name_ + "' is not an equal-style variable");
+  }
+  const double dt = update->dt;
+  const double limit = 0.5 * neighbor->skin / dt;
+  if (motion_ == kServoTarget || motion_ == kServoProgram) {
+    if (!(gains_.vmax < limit))
+      fail("vmax " + number_text(gains_.vmax) + " is not below skin/(2 dt) = " + number_text(limit) +
+           ": lower vmax or the time step, or raise the neighbor skin");
+    if (!(gains_.approach < limit))
+      fail("approach " + number_text(gains_.approach) + " is not below skin/(2 dt) = " + number_text(limit));
+  }
+  if (area_from_box_) {
+    const int a = (axis_ + 1) % 3, b = (axis_ + 2) % 3;
+    if (domain->dimension == 2) area_ = domain->prd[axis_ == 0 ? 1 : 0];
+    else area_ = domain->prd[a] * domain->prd[b];
+  }
+  check_wall_in_box();
+  check_timestep();
+  if (comm->me == 0) {
+    for (int t = 1; t <= atom->ntypes; ++t)
+      if (law_[t].mu > 0.0 && !(law_[t].kt > 0.0)) {
+        const std::string text = std::string("Fix wall/servo ") + id + ": mu " + number_text(law_[t].mu) +
+                                 " for type " + std::to_string(t) +
+                                 " has no effect with kt 0 (no tangential spring, no friction)";
+        error->warning(FLERR, text.c_str());
+      }
+  }
+}
+
+void FixWallServo::check_wall_in_box() const {
+  const double lo = domain->boxlo[axis_], hi = domain->boxhi[axis_];
+  if (pos_ < lo || pos_ > hi)
+    fail("the wall at " + number_text(pos_) + " is outside the box [" + number_text(lo) + ", " + number_text(hi) +
+         "] along " + "xyz"[axis_] + (update->whichflag ? " (runaway wall: check the motion, target and vmax)" : ""));
+}
+
+core::TimestepLimit FixWallServo::timestep_limit() {
+  const double inertia_factor = domain->dimension == 2 ? 0.5 : 0.4;  // as fix nve/sphere
+  struct { double dt; int tag; } mine = {INFINITY, 0}, all = {INFINITY, 0};
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const double lim = core::wall_contact_timestep(law_[atom->type[i]], atom->rmass[i], inertia_factor);
+    if (lim < mine.dt) mine = {lim, atom->tag[i]};
+  }
+  MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE_INT, MPI_MINLOC, world);
+  core::TimestepLimit result;
+  if (all.tag > 0) result.consider(all.dt, "wall contact of atom ID " + std::to_string(all.tag));
+  return result;
+}
+
+void FixWallServo::check_timestep() {
+  const core::TimestepLimit lim = timestep_limit();
+  if (!std::isfinite(lim.dt)) return;
+  const double dt = update->dt;
+  const core::TimestepVerdict verdict = core::judge_timestep(dt, lim.dt, 0.5);
+  if (verdict == core::TimestepVerdict::kUnstable)
+    fail("time step " + number_text(dt) + " is not below the stable limit " + number_text(lim.dt) + " of the " +
+         lim.what + " (reduce the time step, or kn/kt of its type)");
+  if (verdict == core::TimestepVerdict::kWarn && comm->me == 0) {
+    const std::string text = std::string("Fix wall/servo ") + id + ": time step " + number_text(dt) +
+                             " is above half the stable limit " + number_text(lim.dt) + " of the " + lim.what;
+    error->warning(FLERR, text.c_str());
+  }
+}
+
+double FixWallServo::stiffness_of(int i, double &kt) const {
+  if (!(atom->mask[i] & groupbit)) {
+    kt = 0.0;
+    return 0.0;
+  }
+  const core::WallContactLaw &law = law_[atom->type[i]];
+  kt = law.kt;
+  return law.kn;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixWallServo::evaluate_variable() {
+  modify->clearstep_compute();
+  const double v = input->variable->compute_equal(var_index_);
+  modify->addstep_compute(update->ntimestep + 1);
+  return v;
+}
+
+void FixWallServo::setup(int) {
+  list_valid_ = false;
+  step(true);
+}
+
+void FixWallServo::pre_neighbor() { list_valid_ = false; }  // atoms were exchanged and sorted
+
+void FixWallServo::post_force(int) { step(false); }
+
+void FixWallServo::step(bool in_setup) {
+  const double dt = update->dt;
+  const bool servo = motion_ == kServoTarget || motion_ == kServoProgram;
+  // 1. move the wall
+  if (motion_ == kVelocity) {
+    vel_ = evaluate_variable();
+    if (!in_setup) pos_ += vel_ * dt;
+  } else if (motion_ == kPosition) {
+    const double p = evaluate_variable();
+    if (!in_setup) vel_ = (p - pos_) / dt;
+    pos_ = p;
+  } else if (servo && !in_setup) {
+    pos_ += vel_ * dt;
+  }
+  if (motion_ == kVelocity || motion_ == kPosition) {
+    if (std::fabs(vel_) * dt > 0.5 * neighbor->skin)
+      fail("the wall moves " + number_text(std::fabs(vel_) * dt) + " per step, more than skin/2 = " +
+           number_text(0.5 * neighbor->skin) + " (variable '" + var_name_ + "')");
+  }
+  check_wall_in_box();
+  if (motion_ == kServoProgram && !in_setup) program_.advance(dt);
+
+  // 2. contact forces
+  compute_contacts(in_setup);
+
+  // 3. servo decision
+  if (servo) {
+    reduce();
+    if (motion_ == kServoTarget) {
+      target_ = evaluate_variable();
+    } else {
+      if (!in_setup) program_.observe(total_[kFn], dt);
+      target_ = program_.target();
+    }
+    if (!(in_setup && vel_step_ == update->ntimestep)) {
+      vel_ = side_ * core::servo_speed(total_[kFn], target_, total_[kKc], total_[kCc], dt, gains_);
+      vel_step_ = update->ntimestep;
+    }
+  }
+  // local output for dump local on the steps a dump is written
+  if (in_setup || output->next_dump_any == update->ntimestep) fill_local_array();
+}
+
+void FixWallServo::build_candidates() {
+  // A particle can reach the wall before the next rebuild only if its gap is
+  // below the particle travel since this build (at most skin: skin/2 before and
+  // after it relative to the engine's last neighbour build) plus the wall
+  // travel that triggers a rebuild (skin/2).
+  const double reach = 1.5 * neighbor->skin;
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
+  candidates_.clear();
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    const double d = side_ * (x[i][axis_] - pos_);
+    if (!(d > 0.0))
+      soilbag::StyleArgs(lmp, "Fix", kStyle, id)
+          .fail_one("atom ID " + std::to_string(atom->tag[i]) + " has its centre at " + number_text(x[i][axis_]) +
+                    ", on the far side of the wall at " + number_text(pos_) + " (particles must be " +
+                    (side_ > 0 ? "above" : "below") + " it)");
+    if (d - radius[i] < reach) candidates_.push_back(i);
+  }
+  list_pos_ = pos_;
+  list_valid_ = true;
+}
+
+void FixWallServo::compute_contacts(bool in_setup) {
+  if (!list_valid_ || std::fabs(pos_ - list_pos_) > 0.5 * neighbor->skin) build_candidates();
+  for (int k = 0; k < kNumSums; ++k) local_[k] = 0.0;
+  contacts_.clear();
+  ++force_count_;
+
+  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  const int *type = atom->type;
+  const double dt = update->dt;
+  const bool update_history = !in_setup;
+  const double *n = normal_;
+  const int ax = axis_;
+  core::WallContactForce c;
+  for (const int i : candidates_) {
+    const double d = side_ * (x[i][ax] - pos_);
+    if (!(d > 0.0))
+      soilbag::StyleArgs(lmp, "Fix", kStyle, id)
+          .fail_one("atom ID " + std::to_string(atom->tag[i]) + " passed through the wall at " + number_text(pos_) +
+                    " (overlap larger than its radius: time step too large or stiffness too low)");
+    if (d >= radius[i]) {
+      shear_[i][0] = shear_[i][1] = shear_[i][2] = 0.0;
+      continue;
+    }
+    double vrel[3] = {v[i][0], v[i][1], v[i][2]};
+    vrel[ax] -= vel_;
+    const core::WallContactLaw &law = law_[type[i]];
+    const core::WallParticle p{d, radius[i], rmass[i], vrel, omega[i]};
+    core::wall_contact(law, n, p, lever_rule_, dt, update_history, shear_[i], c);
+    ContactRecord rec;
+    rec.i = i;
+    for (int k = 0; k < 3; ++k) {
+      rec.f[k] = c.fn * n[k] + c.ft[k];
+      rec.xc[k] = x[i][k] - c.lever * n[k];
+      f[i][k] += rec.f[k];
+      torque[i][k] += c.torque[k];
+    }
+    contacts_.push_back(rec);
+    local_[kFn] += c.fn;
+    local_[kFtx] -= c.ft[0];  // the wall feels the reaction
+    local_[kFty] -= c.ft[1];
+    local_[kFtz] -= c.ft[2];
+    local_[kCount] += 1.0;
+    local_[kKc] += law.kn;
+    local_[kCc] += core::wall_dashpot(law, rmass[i]);
+  }
+}
+
+void FixWallServo::reduce() {
+  if (reduced_count_ == force_count_) return;
+  MPI_Allreduce(local_, total_, kNumSums, MPI_DOUBLE, MPI_SUM, world);
+  reduced_count_ = force_count_;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixWallServo::compute_vector(int n) {
+  reduce();  // fixed and prescribed walls reduce only when an output asks
+  switch (n) {
+    case 0: return pos_;
+    case 1: return vel_;
+    case 2: return total_[kFn];
+    case 3: return std::sqrt(total_[kFtx] * total_[kFtx] + total_[kFty] * total_[kFty] + total_[kFtz] * total_[kFtz]);
+    case 4: return (motion_ == kServoTarget || motion_ == kServoProgram) ? target_ : 0.0;
+    case 5: return total_[kFn] / area_;
+    case 6: return total_[kCount];
+    case 7: return motion_ == kServoProgram ? program_.cycle() : 0.0;
+    case 8: return motion_ == kServoProgram ? static_cast<double>(program_.phase()) : 0.0;
+    case 9: return motion_ == kServoProgram ? program_.progress() : 0.0;
+    case 10: return total_[kKc];
+    default: return 0.0;
+  }
+}
+
+int FixWallServo::modify_param(int narg, char **arg) {
+  const bool is_gain = !std::strcmp(arg[0], "alpha") || !std::strcmp(arg[0], "vmax") || !std::strcmp(arg[0], "approach");
+  if (!is_gain) return 0;
+  if (narg < 2) fail(std::string("fix_modify keyword '") + arg[0] + "' needs a value");
+  if (motion_ != kServoTarget && motion_ != kServoProgram)
+    fail(std::string("fix_modify keyword '") + arg[0] + "' needs a servo motion");
+  const double v = soilbag::StyleArgs(lmp, "Fix", kStyle, id).number(arg[1], arg[0]);
+  if (!std::strcmp(arg[0], "alpha")) {
+    if (!core::servo_alpha_valid(v)) fail(std::string("alpha must be in (0,1], got ") + arg[1]);
+    gains_.alpha = v;
+  } else if (!(v > 0.0)) {
+    fail(std::string(arg[0]) + " must be > 0, got " + arg[1]);
+  } else if (!std::strcmp(arg[0], "vmax")) {
+    gains_.vmax = v;
+    if (!approach_set_) gains_.approach = v;
+  } else {
+    gains_.approach = v;
+    approach_set_ = true;
+  }
+  return 2;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixWallServo::for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit) {
+  double **x = atom->x;
+  soilbag::Interaction it;
+  it.kind = soilbag::InteractionKind::kWallContact;
+  it.b = -1;
+  for (const ContactRecord &rec : contacts_) {
+    it.a = rec.i;
+    for (int k = 0; k < 3; ++k) {
+      it.xa[k] = x[rec.i][k];
+      it.xb[k] = it.xc[k] = rec.xc[k];
+      it.f[k] = rec.f[k];
+    }
+    visit(it);
+  }
+}
+
+void FixWallServo::fill_local_array() {
+  const int rows = static_cast<int>(contacts_.size());
+  if (rows > local_max_) {
+    local_max_ = rows;
+    memory->destroy(local_array_);
+    memory->create(local_array_, local_max_, kLocalColumns, "wall/servo:local");
+  }
+  int row = 0;
+  for_each_interaction([&](const soilbag::Interaction &it) {
+    double *out = local_array_[row++];
+    out[0] = atom->tag[it.a];
+    for (int k = 0; k < 3; ++k) {
+      out[1 + k] = it.xa[k];
+      out[4 + k] = it.xc[k];
+      out[7 + k] = it.f[k];
+    }
+  });
+  size_local_rows = rows;
+  array_local = local_array_;
+}
+
+/* ----------------------------------------------------------------------
+   restart: wall and controller state (global), tangential history (per atom)
+------------------------------------------------------------------------- */
+
+void FixWallServo::write_restart(FILE *fp) {
+  if (comm->me != 0) return;
+  const core::LoadProgram::State &s = program_.state();
+  const double list[kRestartSize] = {static_cast<double>(axis_), side_, static_cast<double>(motion_), pos_, vel_,
+                                     static_cast<double>(vel_step_), s.preloaded ? 1.0 : 0.0, s.settle, s.t,
+                                     target_};
+  const int size = kRestartSize * sizeof(double);
+  fwrite(&size, sizeof(int), 1, fp);
+  fwrite(list, sizeof(double), kRestartSize, fp);
+}
+
+void FixWallServo::restart(char *buf) {
+  const double *list = reinterpret_cast<const double *>(buf);
+  if (static_cast<int>(list[0]) != axis_ || list[1] != side_ || static_cast<int>(list[2]) != motion_) {
+    if (comm->me == 0) {
+      const std::string text = std::string("Fix wall/servo ") + id +
+                               ": the restart file holds a wall of another axis, side or motion; its state is "
+                               "not restored";
+      error->warning(FLERR, text.c_str());
+    }
+    return;
+  }
+  pos_ = list[3];
+  vel_ = list[4];
+  vel_step_ = static_cast<bigint>(list[5]);
+  core::LoadProgram::State s;
+  s.preloaded = list[6] != 0.0;
+  s.settle = list[7];
+  s.t = list[8];
+  program_.set_state(s);
+  target_ = list[9];
+}
+
+void FixWallServo::grow_arrays(int nmax) {
+  memory->grow(shear_, nmax, 3, "wall/servo:shear");
+  for (int i = nmax_; i < nmax; ++i) shear_[i][0] = shear_[i][1] = shear_[i][2] = 0.0;
+  nmax_ = nmax;
+}
+
+void FixWallServo::copy_arrays(int i, int j, int) {
+  for (int k = 0; k < 3; ++k) shear_[j][k] = shear_[i][k];
+}
+
+void FixWallServo::set_arrays(int i) { shear_[i][0] = shear_[i][1] = shear_[i][2] = 0.0; }
+
+int FixWallServo::pack_exchange(int i, double *buf) {
+  for (int k = 0; k < 3; ++k) buf[k] = shear_[i][k];
+  return 3;
+}
+
+int FixWallServo::unpack_exchange(int nlocal, double *buf) {
+  for (int k = 0; k < 3; ++k) shear_[nlocal][k] = buf[k];
+  return 3;
+}
+
+int FixWallServo::pack_restart(int i, double *buf) {
+  buf[0] = 4;
+  for (int k = 0; k < 3; ++k) buf[1 + k] = shear_[i][k];
+  return 4;
+}
+
+void FixWallServo::unpack_restart(int nlocal, int nth) {
+  double **extra = atom->extra;
+  int m = 0;
+  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
+  ++m;
+  for (int k = 0; k < 3; ++k) shear_[nlocal][k] = extra[nlocal][m++];
+}
+
+int FixWallServo::size_restart(int) { return 4; }
+
+int FixWallServo::maxsize_restart() { return 4; }
+
+double FixWallServo::memory_usage() {
+  return 3.0 * nmax_ * sizeof(double) + candidates_.capacity() * sizeof(int) +
+         contacts_.capacity() * sizeof(ContactRecord) + static_cast<double>(local_max_) * kLocalColumns * sizeof(double);
+}

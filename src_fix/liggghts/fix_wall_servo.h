@@ -1,0 +1,133 @@
+/* fix wall/servo: a rigid plane wall, fixed, moved by a variable, or
+   force-controlled by a PFC-style servo with a built-in cyclic load program.
+   Part of the soilbag package; the physics lives in src_fix/core/wall_contact.h
+   and src_fix/core/servo_controller.h.  Drops into a LIGGGHTS src/ tree
+   unchanged (with core/ on the include path). */
+
+#ifdef FIX_CLASS
+
+FixStyle(wall/servo,FixWallServo)
+
+#else
+
+#ifndef SOILBAG_FIX_WALL_SERVO_H
+#define SOILBAG_FIX_WALL_SERVO_H
+
+#include <string>
+#include <vector>
+
+#include "fix.h"
+#include "servo_controller.h"
+#include "soilbag_interactions.h"
+#include "wall_contact.h"
+
+namespace LAMMPS_NS {
+
+class FixWallServo : public Fix, public soilbag::InteractionSource {
+ public:
+  FixWallServo(class LAMMPS *, int, char **);
+  ~FixWallServo();
+  int setmask();
+  void init();
+  void setup(int);
+  void pre_neighbor();
+  void post_force(int);
+  double compute_vector(int);
+  int modify_param(int, char **);
+
+  void write_restart(FILE *);
+  void restart(char *);
+  void grow_arrays(int);
+  void copy_arrays(int, int, int);
+  void set_arrays(int);
+  int pack_exchange(int, double *);
+  int unpack_exchange(int, double *);
+  int pack_restart(int, double *);
+  void unpack_restart(int, int);
+  int size_restart(int);
+  int maxsize_restart();
+  double memory_usage();
+
+  // soilbag::InteractionSource: one kWallContact per touching particle, A the
+  // particle, xb = xc = the contact point, f the force on the particle.
+  void for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit);
+
+  // Accessors for a scene-wide time-step check and for other styles.
+  /// Contact law of atom type `type` (1..ntypes) against this wall.
+  const soilbag::core::WallContactLaw &contact_law(int type) const { return law_[type]; }
+  /// Summed normal stiffness and dashpot coefficient of the wall's current
+  /// contacts (all ranks) at the last force computation.  Current only where an
+  /// output or the servo asked for them (fixed walls reduce lazily).
+  double contact_stiffness() const { return total_[kKc]; }
+  double contact_damping() const { return total_[kCc]; }
+  /// Stiffest spring this wall can put on local atom i (kn of its type), 0 if it is
+  /// not in the group; its tangential stiffness in `kt`.
+  double stiffness_of(int i, double &kt) const;
+  /// The wall's own velocity Verlet limit over the group (global; collective call).
+  soilbag::core::TimestepLimit timestep_limit();
+
+ private:
+  enum Motion { kFixed, kVelocity, kPosition, kServoTarget, kServoProgram };
+  // Slots of the summed quantities (one MPI_Allreduce).
+  enum Sum { kFn = 0, kFtx, kFty, kFtz, kCount, kKc, kCc, kNumSums };
+
+  int axis_;                 // 0, 1, 2
+  double side_;              // +1: particles at larger coordinate (wall below them), -1: above them
+  double normal_[3];         // unit normal from the wall into the particles' side
+  double pos_, vel_;         // wall coordinate along the axis and velocity along +axis
+  bigint vel_step_;          // step at which vel_ was decided (servo)
+  Motion motion_;
+  std::string var_name_;
+  int var_index_;
+  soilbag::core::ServoGains gains_;
+  bool approach_set_;
+  soilbag::core::LoadProgram program_;
+  double area_;              // loaded area (2D: length x 1 m) for the stress; <= 0: from the box
+  bool area_from_box_;
+  soilbag::core::LeverArm lever_rule_;
+  std::vector<soilbag::core::WallContactLaw> law_;  // index = atom type
+
+  // tangential history per atom (migrates with atoms, written to restart files)
+  double **shear_;
+  int nmax_;
+
+  // particles near enough to touch before the list must be rebuilt
+  std::vector<int> candidates_;
+  bool list_valid_;
+  double list_pos_;
+
+  // contacts of the last force step on this rank: local index, contact point, force on the particle
+  struct ContactRecord {
+    int i;
+    double xc[3];
+    double f[3];
+  };
+  std::vector<ContactRecord> contacts_;
+
+  double local_[kNumSums];   // this rank's sums of the last force computation
+  double total_[kNumSums];   // all ranks' sums, valid when reduced_count_ == force_count_
+  long force_count_;         // force computations so far (setups included)
+  long reduced_count_;
+  double target_;            // target force of the last step (servo modes)
+
+  // local output array of the wall contacts (dump local), filled on dump steps
+  double **local_array_;
+  int local_max_;
+
+  void parse_contact(int &iarg, int narg, char **arg);
+  void parse_keywords(int iarg, int narg, char **arg);
+  void step(bool in_setup);
+  void build_candidates();
+  void compute_contacts(bool in_setup);
+  void reduce();
+  double evaluate_variable();
+  void check_wall_in_box() const;
+  void check_timestep();
+  void fill_local_array();
+  [[noreturn]] void fail(const std::string &msg) const;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
