@@ -179,6 +179,27 @@ def test_sliding_disk_feels_mu_n(tmp_path, ranks, point):
     assert dw == pytest.approx(-mu * load * lever / inertia, rel=1e-9)
 
 
+def test_tangential_history_migrates_between_ranks(tmp_path):
+    """A disk slides across the rank boundary at x = 0 (2 ranks), then rolls
+    across x = 1/3 (3 ranks) while its tangential spring rings (no damping):
+    the whole history of forces and motion is that of 1 rank to round-off, so
+    the spring travelled with the disk."""
+    tables = {}
+    for np_ in (1, 2, 3):
+        folder = tmp_path / f"np{np_}"
+        run("wall_servo_slide.in", folder, np=np_, x0=-0.02, steps=40000, every=20)
+        tables[np_] = read_table(folder / "slide.txt")
+    one = tables[1]
+    x = one["x[m]"]
+    assert x[0] < 0 < x[len(x) // 10] and x[-1] > 1 / 3
+    stick = one["t[s]"] > 0.15
+    assert one["F_t[N]"][stick].max() > 10.0  # the spring carries force while rolling
+    for np_ in (2, 3):
+        for key in ("vx[m/s]", "omega_z[rad/s]", "F_t[N]", "x[m]"):
+            diff = np.abs(tables[np_][key] - one[key]).max()
+            assert diff <= 1e-10 * np.abs(one[key]).max(), f"{np_} ranks, {key}: {diff}"
+
+
 def test_restitution_of_the_damped_contact(tmp_path, ranks):
     """Disks hitting a floor (beta 0.2) and a ceiling (beta 0.5, set per type)
     rebound with the restitution of a linear spring-dashpot that cannot pull.
@@ -241,30 +262,32 @@ def test_tracking_the_cyclic_program(tmp_path, ranks):
         assert d["F_floor[N]"][last] == pytest.approx(d["F[N]"][last], rel=0.02)
 
 
-def test_restart_continues_like_a_second_run(tmp_path):
+def test_restart_continues_like_a_second_run(tmp_path, ranks):
     """Mid-cycle (first loading ramp): write_restart + read_restart + 200 steps
     equals run + run 200 in one process bit for bit, wall state, controller,
     program clock and tangential histories included.  Against one uninterrupted
     run the difference is the engine's own at a run boundary (setup re-sorts
     atoms and recomputes forces; damping/cundall's setup uses synchronous
     velocities), which the packing's chaos then amplifies."""
-    common = dict(libdir=LIBDIR, here=DECKS, mu_wall=0.2)
+    common = dict(np=ranks, libdir=LIBDIR, here=DECKS, mu_wall=0.2)
     run("wall_servo_packing.in", tmp_path / "b", nsteps=36000, write_restart=1, **common)
     run("wall_servo_packing_restart.in", tmp_path / "b", nsteps=200, **common)
     run("wall_servo_packing.in", tmp_path / "c", nsteps=36000, nsteps2=200, **common)
-    run("wall_servo_packing.in", tmp_path / "a", nsteps=36200, **common)
     b = read_dump(tmp_path / "b" / "final_restarted.dump")[-1].sorted_by("id")
     c = read_dump(tmp_path / "c" / "final.dump")[-1].sorted_by("id")
-    a = read_dump(tmp_path / "a" / "final.dump")[-1].sorted_by("id")
     tb = read_table(tmp_path / "b" / "servo_restarted.txt")
     tc = read_table(tmp_path / "c" / "servo.txt")
-    ta = read_table(tmp_path / "a" / "servo.txt")
     assert tc["phase[-]"][-1] == LOADING and tc["F_t[N]"][-1] > 0  # mid-ramp, friction on the plate
     for key in ("x", "y", "vx", "vy", "omegaz"):
         assert np.array_equal(b[key], c[key]), key
     n = len(tb["t[s]"])
     for key in ("y[m]", "v[m/s]", "F[N]", "F_t[N]", "target[N]", "progress[-]"):
         assert np.array_equal(tb[key], tc[key][-n:]), key
+    if ranks > 1:
+        return
+    run("wall_servo_packing.in", tmp_path / "a", nsteps=36200, **common)
+    a = read_dump(tmp_path / "a" / "final.dump")[-1].sorted_by("id")
+    ta = read_table(tmp_path / "a" / "servo.txt")
     dx = np.abs(a["x"] - c["x"]).max()
     dy = ta["y[m]"][-1] - tc["y[m]"][-1]
     df = abs(ta["F[N]"][-1] / tc["F[N]"][-1] - 1)
