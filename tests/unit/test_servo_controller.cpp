@@ -118,6 +118,19 @@ TEST(ServoSpeed, FollowsARampWithTheLagOfAProportionalLaw) {
   }
   const double expected = rate * 8e8 * dt / (0.5 * 1e8);
   EXPECT_NEAR(lag, expected, 1e-6 * expected);
+  // with dashpots C on the contacts: F = K_s x + C u, lag R (K_c dt + C) / (alpha K_s)
+  const double c = 3e3;
+  double x = 1e-9, u = 0.0;
+  t = 0.0;
+  for (int n = 0; n < 40000; ++n) {
+    target = 100.0 + rate * t;
+    lag = target - (1e8 * x + c * u);
+    u = servo_speed(1e8 * x + c * u, target, 8e8, c, dt, g);
+    x += u * dt;
+    t += dt;
+  }
+  const double damped = rate * (8e8 * dt + c) / (0.5 * 1e8);
+  EXPECT_NEAR(lag, damped, 1e-6 * damped);
 }
 
 TEST(ServoSpeed, ZeroAndTinyTargetsAreWellDefined) {
