@@ -75,7 +75,7 @@ bool is_program_keyword(const char *s) {
 FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), axis_(1), side_(1.0), pos_(0.0), vel_(0.0), vel_step_(-1), motion_(kFixed),
       var_index_(-1), approach_set_(false), area_(0.0), area_from_box_(true),
-      lever_rule_(core::LeverArm::kMidOverlap), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
+      lever_rule_(core::LeverArm::kWallPlane), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
       force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0) {
   for (int k = 0; k < kNumSums; ++k) local_[k] = total_[k] = 0.0;
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);

@@ -90,6 +90,27 @@ def test_dump_local_reports_every_wall_contact(tmp_path, point):
     assert np.all(rows["f_top[5]"] == rows["f_top[2]"])
 
 
+@pytest.mark.parametrize("point", ["wall", "mid"])
+def test_stress_region_counts_the_plates(tmp_path, ranks, point):
+    """fix stress/region's plate deck with fix wall/servo plates (walls yes):
+    at equilibrium the Love-Weber sum over particle and wall contacts, with the
+    contact points on the plates, is exactly the boundary stress F/Lx; with
+    mid-overlap contact points each wall branch is longer by delta/2, so the
+    stress exceeds F/Lx by about the mean overlap over the gap."""
+    run("stress_plates.in", tmp_path, np=ranks, decks=DECKS, plates="servo", point=point, steps=8000, every=2000)
+    d = read_table(tmp_path / "plates.txt")
+    lx, gap = 13 * 0.0075, d["gap[m]"][-1]
+    F, G, syy = d["plate_force[N]"][-1], d["bottom_force[N]"][-1], d["syy[Pa]"][-1]
+    assert abs(F - G) < 1e-6 * F, "not at equilibrium"
+    ratio = syy * lx / F
+    overlap = F / 13 / 1e6  # about 13 plate contacts, kn 1e6
+    print(f"contact point {point}: sigma_yy = {ratio:.10f} of the plate stress (mean overlap / gap ~ {overlap / gap:.4f})")
+    if point == "wall":
+        assert ratio == pytest.approx(1.0, abs=1e-8)
+    else:
+        assert 0.5 * overlap / gap < ratio - 1 < 2 * overlap / gap
+
+
 def test_prescribed_position_and_velocity(tmp_path, ranks):
     """position v_name follows the variable exactly; velocity v_name integrates
     its variable; both report the velocity; the disks carry the series-spring force."""
