@@ -60,6 +60,8 @@ bool is_motion(const char *s) {
          !std::strcmp(s, "servo");
 }
 
+bool is_gain(const char *s) { return !std::strcmp(s, "alpha") || !std::strcmp(s, "vmax") || !std::strcmp(s, "approach"); }
+
 bool is_program_keyword(const char *s) {
   static const char *const keys[] = {"max", "min", "preload", "cycles", "rate", "smooth", "hold_peak",
                                      "hold_trough", "hold_preload", "tolerance"};
@@ -121,7 +123,7 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
     motion_ = kPosition;
     variable_arg(iarg + 1, "position");
     iarg += 2;
-  } else if (!std::strcmp(word, "servo")) {
+  } else {  // servo: parse_contact() stops only at a motion word
     if (iarg + 1 < narg && !std::strcmp(arg[iarg + 1], "target")) {
       motion_ = kServoTarget;
       variable_arg(iarg + 2, "servo target");
@@ -133,9 +135,6 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
       fail(std::string("motion 'servo' needs 'target v_name' or 'program ...', got '") +
            (iarg + 1 < narg ? arg[iarg + 1] : "") + "'");
     }
-  } else {
-    fail(std::string("expected a motion (fixed, velocity v_name, position v_name, servo target v_name or servo "
-                     "program ...), got '") + word + "'");
   }
   parse_keywords(iarg, narg, arg);
 
@@ -236,20 +235,9 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
     const char *val = arg[iarg + 1];
     if (is_program_keyword(key) && motion_ != kServoProgram)
       fail(std::string("keyword '") + key + "' belongs to 'servo program'");
-    if (!std::strcmp(key, "alpha") || !std::strcmp(key, "vmax") || !std::strcmp(key, "approach")) {
+    if (is_gain(key)) {
       if (!servo) fail(std::string("keyword '") + key + "' needs a servo motion ('servo target' or 'servo program')");
-      const double v = args.number(val, key);
-      if (!std::strcmp(key, "alpha")) {
-        if (!core::servo_alpha_valid(v)) fail(std::string("alpha must be in (0,1], got ") + val);
-        gains_.alpha = v;
-      } else if (!(v > 0.0)) {
-        fail(std::string(key) + " must be > 0, got " + val);
-      } else if (!std::strcmp(key, "vmax")) {
-        gains_.vmax = v;
-      } else {
-        gains_.approach = v;
-        approach_set_ = true;
-      }
+      set_gain(key, val);
     } else if (!std::strcmp(key, "length")) {
       if (domain->dimension != 2) fail("keyword 'length' is for 2D; use 'area' in 3D");
       length = args.number(val, "length");
@@ -282,7 +270,6 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
     }
     iarg += 2;
   }
-  if (!approach_set_) gains_.approach = gains_.vmax;
   if (motion_ == kServoProgram) {
     if (!have_max) fail("'servo program' needs keyword 'max' (the peak force)");
     if (!have_preload) prog.preload = prog.fmin;
@@ -538,25 +525,30 @@ double FixWallServo::compute_vector(int n) {
   }
 }
 
-int FixWallServo::modify_param(int narg, char **arg) {
-  const bool is_gain = !std::strcmp(arg[0], "alpha") || !std::strcmp(arg[0], "vmax") || !std::strcmp(arg[0], "approach");
-  if (!is_gain) return 0;
-  if (narg < 2) fail(std::string("fix_modify keyword '") + arg[0] + "' needs a value");
-  if (motion_ != kServoTarget && motion_ != kServoProgram)
-    fail(std::string("fix_modify keyword '") + arg[0] + "' needs a servo motion");
-  const double v = soilbag::StyleArgs(lmp, "Fix", kStyle, id).number(arg[1], arg[0]);
-  if (!std::strcmp(arg[0], "alpha")) {
-    if (!core::servo_alpha_valid(v)) fail(std::string("alpha must be in (0,1], got ") + arg[1]);
+// alpha, vmax or approach from its text, for the fix command and fix_modify.
+void FixWallServo::set_gain(const char *key, const char *val) {
+  const double v = soilbag::StyleArgs(lmp, "Fix", kStyle, id).number(val, key);
+  if (!std::strcmp(key, "alpha")) {
+    if (!core::servo_alpha_valid(v)) fail(std::string("alpha must be in (0,1], got ") + val);
     gains_.alpha = v;
-  } else if (!(v > 0.0)) {
-    fail(std::string(arg[0]) + " must be > 0, got " + arg[1]);
-  } else if (!std::strcmp(arg[0], "vmax")) {
+    return;
+  }
+  if (!(v > 0.0)) fail(std::string(key) + " must be > 0, got " + val);
+  if (!std::strcmp(key, "vmax")) {
     gains_.vmax = v;
-    if (!approach_set_) gains_.approach = v;
+    if (!approach_set_) gains_.approach = v;  // approach follows vmax unless it was set
   } else {
     gains_.approach = v;
     approach_set_ = true;
   }
+}
+
+int FixWallServo::modify_param(int narg, char **arg) {
+  if (!is_gain(arg[0])) return 0;
+  if (narg < 2) fail(std::string("fix_modify keyword '") + arg[0] + "' needs a value");
+  if (motion_ != kServoTarget && motion_ != kServoProgram)
+    fail(std::string("fix_modify keyword '") + arg[0] + "' needs a servo motion");
+  set_gain(arg[0], arg[1]);
   return 2;
 }
 

@@ -82,7 +82,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource {
   soilbag::core::ServoGains gains_;
   bool approach_set_;
   soilbag::core::LoadProgram program_;
-  double area_;              // loaded area (2D: length x 1 m) for the stress; <= 0: from the box
+  double area_;              // loaded area of the stress (2D: length x 1 m)
   bool area_from_box_;
   soilbag::core::LeverArm lever_rule_;
   std::vector<soilbag::core::WallContactLaw> law_;  // index = atom type
@@ -116,6 +116,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource {
 
   void parse_contact(int &iarg, int narg, char **arg);
   void parse_keywords(int iarg, int narg, char **arg);
+  void set_gain(const char *key, const char *val);
   void step(bool in_setup);
   void build_candidates();
   void compute_contacts(bool in_setup);

@@ -114,7 +114,7 @@ def test_stress_region_counts_the_plates(tmp_path, ranks, point):
 def test_prescribed_position_and_velocity(tmp_path, ranks):
     """position v_name follows the variable exactly; velocity v_name integrates
     its variable; both report the velocity; the disks carry the series-spring force."""
-    p0, rate, steps, dt = 0.0202, 0.001, 5000, 1e-5
+    p0, rate, steps = 0.0202, 0.001, 5000
     for motion in (1, 2):
         folder = tmp_path / f"motion{motion}"
         run("wall_servo_disks.in", folder, np=ranks, motion=motion, p0=p0, rate=rate, steps=steps, every=50)
