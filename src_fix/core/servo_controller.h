@@ -1,7 +1,7 @@
 // Force control of a rigid wall (PFC's wall servo) and a built-in cyclic load
 // program, engine-free.
 //
-// Servo law (physics.md section 5; Itasca PFC's servo-control of walls):
+// Servo law (the soilbag paper's section 3.3: Itasca PFC's servo-control of walls):
 //     u = G (F_target - F_measured),   G = alpha / (K_c dt + C_c),   |u| <= v_max
 // with u the wall speed towards the particles (negative: away from them), K_c
 // the summed normal stiffness and C_c the summed normal dashpot coefficient of
