@@ -234,6 +234,14 @@ def write_growth(p: Particles, path: Path) -> None:
     path.write_text(f"# id d_final[m] of the soil disks\n{len(ids)}\n{rows}\n")
 
 
+def write_chains(p: Particles, path: Path) -> None:
+    """Deck include that sets `chains`, the chain specification of fix bag/chain
+    for the bags of this data file (one closed chain of consecutive IDs per bag)."""
+    spec = " ".join(f"chain ids {a} {b} closed" for a, b in p.chains)
+    path.write_text(f'# bag chains of {path.with_suffix(".data").name} (fix bag/chain syntax)\n'
+                    f'variable chains index "{spec}"\n')
+
+
 def main(argv: list[str] | None = None) -> int:
     a = argparse.ArgumentParser(description="Write a 2D soilbag as a LIGGGHTS data file.")
     a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m")
@@ -251,11 +259,15 @@ def main(argv: list[str] | None = None) -> int:
     specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
                      args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
     p = build(specs, args.seed)
+    # The box must hold the bag flattened under load: at a vertical strain of 0.6
+    # the constant-area shape (Eqs. 13, 10) is about 2.3 B wide for the paper's bag.
     margin = 2 * args.d_bag
     top = specs[-1].yc + 0.5 * args.H + 0.5 * args.d_bag
-    box = (-0.5 * args.B - margin, 0.5 * args.B + margin, -0.5 * args.H - margin, top + margin)
+    half_width = 1.25 * args.B
+    box = (-half_width, half_width, -0.5 * args.H - margin, top + margin)
     write_data(p, args.out, box, args.d_bag, f"soilbag B={args.B} H={args.H} bags={args.bags} seed={args.seed}")
     write_growth(p, args.out.with_suffix(".growth"))
+    write_chains(p, args.out.with_suffix(".chains"))
     print(f"{args.out}: {len(p)} atoms, chains {p.chains}")
     return 0
 

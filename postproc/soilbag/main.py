@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .progress import Progress
+from .progress import Progress, steps_parser
 from .readers import read_table
 from .runner import ROOT, run_deck
 
@@ -23,7 +23,7 @@ from .runner import ROOT, run_deck
 def demo(out: Path, np_ranks: int, build: str | None, time_s: float) -> int:
     deck = ROOT / "decks" / "damping_demo" / "in.damping_demo"
     dt = 2e-5  # the deck's time step
-    progress = Progress(round(time_s / dt), label="damping demo ")
+    progress = Progress(steps_parser(round(time_s / dt)), label="damping demo ")
     result = run_deck(deck, out, np=np_ranks, build=build, check=False, timeout=3600,
                       variables={"libdir": ROOT / "decks" / "lib", "time": time_s, "out": out},
                       on_line=progress.feed)

@@ -22,7 +22,7 @@ class PrepSummary:
     p_soil: float            # Pa
     force_ratio: float
     steps: int
-    outside: int             # soil disks whose centre is outside the bag's centreline (leaked)
+    outside: int             # soil disks whose centre is outside the polygon of the bag particles (leaked)
     d_min: float             # final soil diameters, m
     d_max: float
 
@@ -47,8 +47,17 @@ def fabric_tensor(x1, y1, x2, y2) -> np.ndarray:
     return np.array([[np.mean(nx * nx), np.mean(nx * ny)], [np.mean(nx * ny), np.mean(ny * ny)]])
 
 
+def leaked(x, y, bag_x, bag_y) -> np.ndarray:
+    """True for the points (soil centres) outside the polygon of the bag particle
+    centres (given in chain order)."""
+    from matplotlib.path import Path as Polygon
+    poly = Polygon(np.column_stack([bag_x, bag_y]))
+    return ~poly.contains_points(np.column_stack([x, y]))
+
+
 def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
               xc: float = 0.0, yc: float = 0.0) -> PrepSummary:
+    """Checks of a single-bag sample (the bag: the type-1 atoms in ID order)."""
     folder = Path(folder)
     atoms = read_dump(folder / "prep_atoms.dump")[-1]
     contacts = read_dump(folder / "prep_contacts.dump")[-1]
@@ -59,7 +68,9 @@ def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float
     porosity = 1 - np.sum(np.pi * r ** 2) / inner.area
     F = fabric_tensor(contacts["c_pgl[1]"], contacts["c_pgl[2]"], contacts["c_pgl[4]"], contacts["c_pgl[5]"])
     aniso = (F[0, 0] - F[1, 1]) / (0.5 * (F[0, 0] + F[1, 1]))
-    inside = Stadium(B, H, xc, yc).contains(atoms["x"][soil], atoms["y"][soil], 0.0)
+    order = np.argsort(atoms["id"])
+    bag = order[atoms["type"][order] == 1]
+    out = leaked(atoms["x"][soil], atoms["y"][soil], atoms["x"][bag], atoms["y"][bag])
     return PrepSummary(porosity, 2 * len(contacts["c_pgl[1]"]) / soil.sum(), F, aniso, float(state[0]),
-                       float(state[1]), float(state[2]), int(state[3]), int(np.sum(~inside)),
+                       float(state[1]), float(state[2]), int(state[3]), int(np.sum(out)),
                        2 * r.min(), 2 * r.max())

@@ -46,7 +46,7 @@ bool adds_no_force(const char *style) {
 
 FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), gamma_lin_(0.0), gamma_ang_(0.0), scale_var_index_(-1), nmax_(0),
-      atom_scale_(nullptr), track_energy_(true) {
+      atom_scale_(nullptr), track_energy_(true), order_warned_(false) {
   dissipated_[0] = dissipated_[1] = pending_[0] = pending_[1] = 0.0;
 
   if (narg < 5)
@@ -148,7 +148,8 @@ void FixDampingCundall::init() {
 
 // The damping force is a fraction of the force present when post_force() runs:
 // a force added by a later fix is not damped, and the energy bookkeeping misses
-// it.  Warn (on rank 0, once per run) for every later fix that may add force.
+// it.  Warn (on rank 0, at the first run that has one) naming every later fix
+// that may add force.
 void FixDampingCundall::check_fix_order() {
   const int me_index = modify->find_fix(id);
   std::string later;
@@ -157,7 +158,8 @@ void FixDampingCundall::check_fix_order() {
     if (adds_no_force(modify->fix[j]->style)) continue;
     later += std::string(later.empty() ? "" : ", ") + modify->fix[j]->id + " (" + modify->fix[j]->style + ")";
   }
-  if (!later.empty() && comm->me == 0) {
+  if (!later.empty() && comm->me == 0 && !order_warned_) {
+    order_warned_ = true;
     const std::string text = std::string("Fix damping/cundall ") + id + ": fix(es) " + later +
                              " come after it and may add force that is not damped; define fix "
                              "damping/cundall after all force-producing fixes";

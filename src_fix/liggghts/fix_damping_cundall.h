@@ -41,6 +41,7 @@ class FixDampingCundall : public Fix {
   double *atom_scale_;                // per-atom values of the scale variable
   double dissipated_[2];              // this rank's share: translation, rotation (energy units)
   bool track_energy_;                 // keyword energy: book the dissipated energy
+  bool order_warned_;                 // the fix-order warning was given
   double pending_[2];                 // work of this step's damping in the next step's first half kick
 
   void damp(bool in_setup);
