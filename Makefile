@@ -3,6 +3,7 @@
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
 # Other targets: deps, configure, build, bench, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
+#            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks).
 
 BUILD ?= build
@@ -10,6 +11,7 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 NP ?= 2
 PYTHON ?=
 CMAKE_ARGS ?=
+RUN_ARGS ?=
 
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 export PYTHONDONTWRITEBYTECODE := 1
@@ -40,7 +42,7 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
 
 run: build
-	@"$(py)" -m soilbag.main --build $(BUILD) --np $(NP)
+	@"$(py)" -m soilbag.paper --build $(BUILD) --np $(NP) $(RUN_ARGS)
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD)

@@ -238,8 +238,9 @@ def write_chains(p: Particles, path: Path) -> None:
     """Deck include that sets `chains`, the chain specification of fix bag/chain
     for the bags of this data file (one closed chain of consecutive IDs per bag)."""
     spec = " ".join(f"chain ids {a} {b} closed" for a, b in p.chains)
-    path.write_text(f'# bag chains of {path.with_suffix(".data").name} (fix bag/chain syntax)\n'
-                    f'variable chains index "{spec}"\n')
+    path.write_text(f'# bag chains of {path.with_suffix(".data").name} (fix bag/chain syntax) and their number\n'
+                    f'variable chains index "{spec}"\n'
+                    f'variable nbags index {len(p.chains)}\n')
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,14 +25,18 @@ class PrepSummary:
     outside: int             # soil disks whose centre is outside the polygon of the bag particles (leaked)
     d_min: float             # final soil diameters, m
     d_max: float
+    n_soil: int = 0
+    n_bag: int = 0
+    anisotropy_interior: float = float("nan")   # the same, contacts farther than d_max from the bag
 
     def table(self) -> str:
         rows = [("porosity (2D) [-]", f"{self.porosity:.4f}"),
                 ("coordination number, soil-soil [-]", f"{self.coordination:.2f}"),
                 ("fabric F_xx, F_yy [-]", f"{self.fabric[0, 0]:.4f}, {self.fabric[1, 1]:.4f}"),
                 ("fabric anisotropy (F_xx-F_yy)/mean [-]", f"{self.anisotropy:+.2%}"),
+                ("the same, contacts farther than d_max from the bag [-]", f"{self.anisotropy_interior:+.2%}"),
                 ("soil diameters [mm]", f"{1e3 * self.d_min:.2f} - {1e3 * self.d_max:.2f}"),
-                ("size factor after servo [-]", f"{self.size_factor:.6f}"),
+                ("soil size factor at the end (final / generated) [-]", f"{self.size_factor:.6f}"),
                 ("mean soil pressure [Pa]", f"{self.p_soil:.0f}"),
                 ("force ratio [-]", f"{self.force_ratio:.2e}"),
                 ("steps", f"{self.steps}"),
@@ -66,11 +70,17 @@ def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float
     inner = Stadium(B, H, xc, yc).inset(0.5 * d_bag)
     r = atoms["radius"][soil]
     porosity = 1 - np.sum(np.pi * r ** 2) / inner.area
-    F = fabric_tensor(contacts["c_pgl[1]"], contacts["c_pgl[2]"], contacts["c_pgl[4]"], contacts["c_pgl[5]"])
+    x1, y1, x2, y2 = (contacts[f"c_pgl[{k}]"] for k in (1, 2, 4, 5))
+    F = fabric_tensor(x1, y1, x2, y2)
     aniso = (F[0, 0] - F[1, 1]) / (0.5 * (F[0, 0] + F[1, 1]))
+    # interior: contact midpoints more than one largest diameter inside the bag's inner boundary
+    core = inner.inset(2 * r.max()).contains(0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.0) if inner.height > 4 * r.max() \
+        else np.zeros(len(x1), bool)
+    Fi = fabric_tensor(x1[core], y1[core], x2[core], y2[core]) if core.sum() > 10 else np.full((2, 2), np.nan)
+    aniso_i = (Fi[0, 0] - Fi[1, 1]) / (0.5 * (Fi[0, 0] + Fi[1, 1]))
     order = np.argsort(atoms["id"])
     bag = order[atoms["type"][order] == 1]
     out = leaked(atoms["x"][soil], atoms["y"][soil], atoms["x"][bag], atoms["y"][bag])
     return PrepSummary(porosity, 2 * len(contacts["c_pgl[1]"]) / soil.sum(), F, aniso, float(state[0]),
                        float(state[1]), float(state[2]), int(state[3]), int(np.sum(out)),
-                       2 * r.min(), 2 * r.max())
+                       2 * r.min(), 2 * r.max(), int(soil.sum()), int((atoms["type"] == 1).sum()), float(aniso_i))

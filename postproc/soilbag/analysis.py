@@ -1,0 +1,323 @@
+"""Comparison of a cyclic soilbag run (decks/soilbag_cyclic) with the paper's
+formulas, and the paper's qualitative findings (physics.md §8) as numbers.
+
+Everything here reads the run's files and returns plain numbers and tables;
+figures are in `figures.py`, the report in `report.py`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import formulas as f
+from .metrics import CycleMetrics, per_cycle
+from .readers import read_dump, read_table
+
+LOADING, HOLD_PEAK, UNLOADING = 2, 3, 4
+
+
+@dataclass
+class Geometry:
+    """The generated bag (the paper's defaults)."""
+    B: float = 0.40
+    H: float = 0.10
+    d_bag: float = 0.005
+    n_bonds: int = 180
+    pb_kn: float = 1e8          # N/m^3
+    lam: float = 1.0            # bond radius multiplier
+    thickness: float = 1.0      # m
+
+    @property
+    def r0(self) -> float:
+        return 0.5 * self.H
+
+    @property
+    def l0(self) -> float:
+        return self.B - self.H
+
+    @property
+    def k_bag(self) -> float:
+        """Eq. 15's bag stiffness: kbar_n Abar / n, Abar = 2 lambda R t (N/m per metre)."""
+        return f.chain_stiffness(self.pb_kn * 2 * self.lam * 0.5 * self.d_bag * self.thickness, self.n_bonds)
+
+
+@dataclass
+class Run:
+    """One cyclic run: its time series and snapshots."""
+    folder: Path
+    data: dict[str, np.ndarray]
+    geometry: Geometry
+    snapshots: dict[int, dict] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, folder: str | Path, geometry: Geometry | None = None) -> "Run":
+        folder = Path(folder)
+        run = cls(folder, read_table(folder / "cyclic.txt"), geometry or Geometry())
+        table = folder / "snapshots.txt"
+        if table.exists() and table.read_text().strip().count("\n") >= 1:
+            s = read_table(table)
+            for k, t, target, sig, eps in zip(s["snapshot[-]"], s["t[s]"], s["target[N]"], s["sigma_plate[Pa]"],
+                                              s["strain[-]"]):
+                run.snapshots[int(k)] = {"t": t, "target": target, "sigma": sig, "strain": eps}
+        return run
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.data[key]
+
+    @property
+    def strain(self) -> np.ndarray:
+        return self.data["strain[-]"]
+
+    @property
+    def stress(self) -> np.ndarray:
+        return self.data["sigma_plate[Pa]"]
+
+    @property
+    def tension(self) -> np.ndarray:
+        return self.data["T_mean[N]"]
+
+    @property
+    def cycle(self) -> np.ndarray:
+        return self.data["cycle[-]"].astype(int)
+
+    @property
+    def phase(self) -> np.ndarray:
+        return self.data["phase[-]"].astype(int)
+
+    def loading(self, cycle: int | None = None) -> np.ndarray:
+        m = self.phase == LOADING
+        return m if cycle is None else m & (self.cycle == cycle)
+
+    def peaks(self) -> list[int]:
+        """Row index of the largest plate stress in each cycle."""
+        out = []
+        for c in sorted(set(self.cycle[self.cycle > 0])):
+            idx = np.nonzero((self.cycle == c) & np.isin(self.phase, (LOADING, HOLD_PEAK, UNLOADING)))[0]
+            if len(idx):
+                out.append(int(idx[np.argmax(self.stress[idx])]))
+        return out
+
+    def domain_stress(self, which: str = "mean") -> tuple[np.ndarray, np.ndarray]:
+        """(sxx, syy) of the domains: 'L', 'M', 'R' or their mean."""
+        if which == "mean":
+            sxx = np.mean([self.data[f"sxx_{d}[Pa]"] for d in "LMR"], axis=0)
+            syy = np.mean([self.data[f"syy_{d}[Pa]"] for d in "LMR"], axis=0)
+            return sxx, syy
+        return self.data[f"sxx_{which}[Pa]"], self.data[f"syy_{which}[Pa]"]
+
+    def snapshot(self, k: int) -> tuple[dict, dict, dict]:
+        """(contacts, atoms, bonds) columns of snapshot k."""
+        c = read_dump(self.folder / f"snap_{k}_contacts.dump")[-1].columns
+        a = read_dump(self.folder / f"snap_{k}_atoms.dump")[-1].sorted_by("id").columns
+        b = read_dump(self.folder / f"snap_{k}_bonds.dump")[-1].columns
+        return c, a, b
+
+
+# --- tension against strain (Eqs. 14-15, Fig. 7) ------------------------------------
+
+def tension_prediction(run: Run, eps: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """DEM tension with Eq. 15 on Eq. 14 (constant area) and on the measured area."""
+    g = run.geometry
+    e = run.strain if eps is None else eps
+    constant = f.tension(e, g.r0, g.l0, g.k_bag)
+    measured = g.k_bag * f.elongation_measured_area(e, g.r0, g.l0, run["area[m^2]"])
+    return {"constant_area": constant, "measured_area": measured}
+
+
+@dataclass
+class TensionComparison:
+    cycle: int
+    strain: float
+    T_dem: float
+    T_eq15: float           # constant area
+    T_eq15_area: float      # measured area
+    area_change: float      # (S - S0)/S0 at the peak, S0 of the generated stadium (Eq. 9)
+    T_start: float          # DEM tension at the start of the test (from the preparation)
+
+    @property
+    def ratio(self) -> float:
+        return self.T_eq15 / self.T_dem
+
+    @property
+    def ratio_gained(self) -> float:
+        """Eq. 15 against the tension the DEM gained since the start (T - T_start):
+        the formula assumes a bag without tension at eps = 0."""
+        return self.T_eq15 / (self.T_dem - self.T_start)
+
+    @property
+    def ratio_area(self) -> float:
+        return self.T_eq15_area / self.T_dem
+
+
+def tension_at_peaks(run: Run) -> list[TensionComparison]:
+    pred = tension_prediction(run)
+    s0 = f.area0(run.geometry.r0, run.geometry.l0)
+    out = []
+    for i in run.peaks():
+        out.append(TensionComparison(int(run.cycle[i]), float(run.strain[i]), float(run.tension[i]),
+                                     float(pred["constant_area"][i]), float(pred["measured_area"][i]),
+                                     float(run["area[m^2]"][i] / s0 - 1), float(run.tension[0])))
+    return out
+
+
+@dataclass
+class Nonlinearity:
+    slope_small: float      # dT/deps, first loading, strains below eps_split [N/m]
+    slope_large: float      # dT/deps, first loading, strains above 2 eps_split
+    r2_linear: float        # R^2 of a straight line over the whole first loading
+    eps_split: float
+
+    @property
+    def slope_ratio(self) -> float:
+        return self.slope_large / self.slope_small
+
+
+def tension_nonlinearity(run: Run, eps_split: float | None = None) -> Nonlinearity:
+    """How far T(eps) of the first loading is from a straight line: the slopes
+    of straight fits at small and at large strain, and R^2 of one line."""
+    m = run.loading(1)
+    e, T = run.strain[m], run.tension[m]
+    if eps_split is None:
+        eps_split = e.min() + 0.25 * (e.max() - e.min())
+    lo = e <= eps_split
+    hi = e >= e.min() + 0.6 * (e.max() - e.min())
+    s_lo = np.polyfit(e[lo], T[lo], 1)[0]
+    s_hi = np.polyfit(e[hi], T[hi], 1)[0]
+    fit = np.polyval(np.polyfit(e, T, 1), e)
+    r2 = 1 - np.sum((T - fit) ** 2) / np.sum((T - T.mean()) ** 2)
+    return Nonlinearity(float(s_lo), float(s_hi), float(r2), float(eps_split))
+
+
+# --- stresses of the wrapped soil (Eq. 4, Fig. 8) ---------------------------------------
+
+def eq4_stress(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 4 with the plate stress (sigma1), sigma3 = 0 (no lateral stress on the
+    bag), the DEM mean tension and the bag's current width and height (extents of
+    its particle centres)."""
+    return f.soil_stress(run.stress, 0.0, run.tension, run["width[m]"], run["height[m]"])
+
+
+@dataclass
+class StressComparison:
+    cycle: int
+    sigma_plate: float
+    sxx_calc: float
+    syy_calc: float
+    sxx_meas: float          # mean of the three domains
+    syy_meas: float
+    sxx_mid: float
+    syy_mid: float
+
+    @property
+    def dxx(self) -> float:
+        return self.sxx_meas / self.sxx_calc - 1
+
+    @property
+    def dyy(self) -> float:
+        return self.syy_meas / self.syy_calc - 1
+
+
+def stresses_at_peaks(run: Run, window: int = 2) -> list[StressComparison]:
+    """Eq. 4 against the measured domain stresses at each peak, both averaged over
+    the `window` output rows either side of it (the small domains are noisy)."""
+    sxx_c, syy_c = eq4_stress(run)
+    sxx_m, syy_m = run.domain_stress("mean")
+    sxx_M, syy_M = run.domain_stress("M")
+    out = []
+    n = len(run.stress)
+    for i in run.peaks():
+        w = slice(max(0, i - window), min(n, i + window + 1))
+        out.append(StressComparison(int(run.cycle[i]), float(run.stress[i]), float(np.mean(sxx_c[w])),
+                                    float(np.mean(syy_c[w])), float(np.mean(sxx_m[w])), float(np.mean(syy_m[w])),
+                                    float(np.mean(sxx_M[w])), float(np.mean(syy_M[w]))))
+    return out
+
+
+def domain_loading(run: Run, window: int = 2) -> list[tuple[int, float, float]]:
+    """(cycle, p_middle, p_sides) at the peaks: mean stress (sxx + syy)/2 of the
+    middle domain and of the mean of the two side domains."""
+    out = []
+    n = len(run.stress)
+    for i in run.peaks():
+        w = slice(max(0, i - window), min(n, i + window + 1))
+        pm = 0.5 * np.mean(run["sxx_M[Pa]"][w] + run["syy_M[Pa]"][w])
+        ps = 0.25 * np.mean(run["sxx_L[Pa]"][w] + run["syy_L[Pa]"][w] + run["sxx_R[Pa]"][w] + run["syy_R[Pa]"][w])
+        out.append((int(run.cycle[i]), float(pm), float(ps)))
+    return out
+
+
+# --- strength (Eqs. 7, 16 and the Mohr-Coulomb strength) --------------------------------
+
+@dataclass
+class StrengthPrediction:
+    cycle: int
+    strain: float
+    T: float                 # Eq. 15 tension at that strain (N/m)
+    c_T: float               # Eq. 16 (Pa)
+    sigma1f: float           # predicted uniaxial strength (Pa)
+    sigma_applied: float     # the peak plate stress actually applied (Pa)
+    c_T_dem: float           # Eq. 7 with the DEM tension and measured B, H
+
+
+def strength_at_peaks(run: Run, phi_deg: float, c_s: float) -> list[StrengthPrediction]:
+    g = run.geometry
+    phi = math.radians(phi_deg)
+    out = []
+    for i in run.peaks():
+        e = float(run.strain[i])
+        B1, H1 = f.shape_dimensions(e, g.r0, g.l0)
+        cT = float(f.tension_cohesion_strain(e, g.r0, g.l0, g.k_bag, B1, H1, phi))
+        cT_dem = float(f.tension_cohesion(run.tension[i], run["width[m]"][i], run["height[m]"][i], phi))
+        out.append(StrengthPrediction(int(run.cycle[i]), e, float(f.tension(e, g.r0, g.l0, g.k_bag)), cT,
+                                      float(f.strength(0.0, c_s, cT, phi)), float(run.stress[i]), cT_dem))
+    return out
+
+
+# --- loops (Figs. 9, 12) ------------------------------------------------------------------
+
+def cycles(run: Run) -> list[CycleMetrics]:
+    return per_cycle(run.strain, run.stress, run.cycle)
+
+
+# --- snapshots (Figs. 5, 6) -------------------------------------------------------------
+
+def strong_chain_orientation(contacts: dict) -> dict[str, float]:
+    """Orientation of the strong force chains of a snapshot: contacts whose force
+    exceeds the mean. Returns the fraction of strong contacts within 45 deg of the
+    vertical, the force-weighted fabric anisotropy (F_yy - F_xx)/(F_yy + F_xx)
+    of all contacts, and the strong fraction."""
+    dx = contacts["c_cpl[4]"] - contacts["c_cpl[1]"]
+    dy = contacts["c_cpl[5]"] - contacts["c_cpl[2]"]
+    n = np.hypot(dx, dy)
+    fmag = np.hypot(contacts["c_cpl[7]"], contacts["c_cpl[8]"])
+    ok = n > 0
+    nx, ny, fm = dx[ok] / n[ok], dy[ok] / n[ok], fmag[ok]
+    strong = fm > fm.mean()
+    vertical = np.abs(ny[strong]) > math.sqrt(0.5)
+    wxx, wyy = np.sum(fm * nx * nx), np.sum(fm * ny * ny)
+    return {"strong_vertical": float(np.mean(vertical)), "weighted_anisotropy": float((wyy - wxx) / (wyy + wxx)),
+            "strong_fraction": float(np.mean(strong)), "contacts": int(ok.sum())}
+
+
+def tension_distribution(bonds: dict) -> dict[str, float]:
+    """Mean bond tension on the flat top and bottom of the bag and on its rounded
+    ends (paper Fig. 5b). A bond is on the top or bottom when its midpoint lies
+    over the straight part: |x - x_centre| <= (width - height)/2, with width and
+    height the extents of the bond midpoints."""
+    x, y, T = bonds["f_bag[5]"], bonds["f_bag[6]"], bonds["f_bag[10]"]
+    w, h = x.max() - x.min(), y.max() - y.min()
+    xc = 0.5 * (x.max() + x.min())
+    flat = np.abs(x - xc) <= 0.5 * max(w - h, 0.0)
+    return {"T_top_bottom": float(T[flat].mean()), "T_ends": float(T[~flat].mean()),
+            "T_mean": float(T.mean()), "bonds_flat": int(flat.sum())}
+
+
+def displacements(run: Run, k: int, ref: int = 0) -> tuple[np.ndarray, ...]:
+    """x, y, dx, dy of the soil disks between snapshot `ref` and `k` (same IDs)."""
+    _, a0, _ = run.snapshot(ref)
+    _, a1, _ = run.snapshot(k)
+    soil = a0["type"] == 2
+    return a0["x"][soil], a0["y"][soil], (a1["x"] - a0["x"])[soil], (a1["y"] - a0["y"])[soil]

@@ -1,0 +1,129 @@
+"""The paper's decks (sample preparation, cyclic test) on a reduced soilbag, at 1
+and 2 ranks, and the post-processing (readers, analysis, figures, report) on
+that real run.
+
+Independent answers: static equilibrium of the bag between the plates (top and
+bottom plate forces equal at the holds), the chain's series-spring identity
+(mean bond tension = kbar_n Abar dL / n), containment (no soil disk outside its
+bag), the fabric and porosity from the dumped contacts and radii, and the
+paper's formulas (Eq. 4 against Eq. 4 re-evaluated by hand from the outputs).
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from soilbag import analysis as an
+from soilbag import figures
+from soilbag.prep import summarize
+from soilbag.readers import read_table
+from soilbag.report import write_report
+from soilbag.runner import ROOT, run_deck
+
+GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
+GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
+PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150, **GEOM}
+TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.02, "every": 1000,
+        "r_dom": 0.012, "x_side": 0.05, **GEOM}
+
+
+def prepare(folder: Path, ranks: int) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), *GEN],
+                   check=True, capture_output=True)
+    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600,
+             variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})
+
+
+@pytest.fixture(scope="module", params=[1, 2], ids=["np1", "np2"])
+def paper_run(request, tmp_path_factory):
+    folder = tmp_path_factory.mktemp(f"paper_np{request.param}")
+    prepare(folder, request.param)
+    res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=request.param, timeout=900,
+                   variables={"libdir": ROOT / "decks/lib", "out": folder, **TEST})
+    assert "DONE load program finished" in res.output
+    return folder, request.param
+
+
+def test_prepared_sample(paper_run):
+    folder, _ = paper_run
+    s = summarize(folder, **GEOM)
+    assert s.force_ratio < 1e-4
+    assert s.outside == 0
+    assert s.porosity == pytest.approx(0.18, abs=0.005)     # the generator's target, inner area of the stadium
+    assert s.coordination > 2.0
+    state = np.loadtxt(folder / "prep_state.txt")
+    assert state[4] > 0                                        # the bonded bag carries the soil's pressure
+
+
+def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
+    folder, _ = paper_run
+    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    d = run.data
+    # quasi-static: over the end of the preload and the hold at the peak the floor carries what the top
+    # plate applies (the mean over the phase's last outputs: the bag still creeps and rings a little)
+    for mask in (run.phase == 1, run.phase == 3):
+        i = np.nonzero(mask)[0][-5:]
+        assert len(i) == 5
+        assert d["F_floor[N]"][i].mean() == pytest.approx(d["F_top[N]"][i].mean(), rel=0.03)
+    # series chain: mean bond tension = kbar_n Abar (L - L0) / n while no bond is slack
+    k_bond = 1e8 * 2 * 0.0025
+    taut = d["slack[-]"] == 0
+    assert taut.mean() > 0.5
+    np.testing.assert_allclose(d["T_mean[N]"][taut], k_bond * d["dL[m]"][taut] / run.geometry.n_bonds,
+                               rtol=1e-6, atol=1e-6)
+    # the load program happened: strain at the peak, plastic strain after unloading
+    (m,) = an.cycles(run)
+    assert m.stress_peak == pytest.approx(6000 / 0.2, rel=0.02)
+    assert m.strain_peak > m.strain_start + 0.01
+    assert m.strain_residual > m.strain_start
+
+
+def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
+    folder, _ = paper_run
+    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    d = read_table(folder / "cyclic.txt")
+    sxx, syy = an.eq4_stress(run)
+    i = int(np.argmax(d["sigma_plate[Pa]"]))
+    assert syy[i] == pytest.approx(d["sigma_plate[Pa]"][i] + 2 * d["T_mean[N]"][i] / d["width[m]"][i])
+    assert sxx[i] == pytest.approx(2 * d["T_mean[N]"][i] / d["height[m]"][i])
+    tc = an.tension_at_peaks(run)[0]
+    r0, l0 = 0.03, 0.14
+    e = tc.strain
+    assert tc.T_eq15 == pytest.approx(run.geometry.k_bag * (np.pi * e * e * r0 + 2 * e * l0) / (1 - e))
+
+
+def test_snapshots_figures_and_report(paper_run, tmp_path):
+    folder, ranks = paper_run
+    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    assert sorted(run.snapshots) == [0, 1, 2, 3]
+    contacts, atoms, bonds = run.snapshot(2)
+    assert len(bonds["f_bag[10]"]) == run.geometry.n_bonds
+    assert an.strong_chain_orientation(contacts)["contacts"] > 50
+    figs = {"fig5": figures.force_chains(run, tmp_path / "f5.png"),
+            "fig6": figures.displacement_vectors(run, tmp_path / "f6.png"),
+            "fig7": figures.tension_strain(run, tmp_path / "f7.png"),
+            "fig8": figures.soil_stresses(run, tmp_path / "f8.png"),
+            "fig9": figures.hysteresis([("smooth", run)], tmp_path / "f9.png"),
+            "area": figures.area_strain(run, tmp_path / "a.png")}
+    for p in figs.values():
+        assert p.stat().st_size > 10000                      # a real picture, not an empty canvas
+
+    class Prep:
+        seed, rejected, wall_time = 3, [], 0.0
+        summary = summarize(folder, **GEOM)
+    report = write_report(tmp_path / "report.md", Prep, {"smooth": run}, {"smooth": 1.0}, figs,
+                          {"phi_deg": 24.0, "c_Pa": 0.0, "provenance": "test value"}, ranks, 1.0, "test", {})
+    text = report.read_text()
+    for heading in ("## The paper's findings, tested", "## Tension at the load peaks", "## Per-cycle metrics"):
+        assert heading in text
+    assert "reproduced" in text
+
+
+def _bonds(folder: Path) -> int:
+    line = (folder / "bag.chains").read_text().split('"')[1].split()
+    return int(line[3]) - int(line[2]) + 1
