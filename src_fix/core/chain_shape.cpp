@@ -34,6 +34,15 @@ ChainShape chain_shape(const double *p, int n, int stride, bool closed) {
   return s;
 }
 
+bool inside_polygon(const double *p, int n, int stride, double x, double y) {
+  bool inside = false;
+  for (int k = 0, prev = n - 1; k < n; prev = k++) {
+    const double *a = p + k * stride, *b = p + prev * stride;
+    if ((a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) * (b[0] - a[0]) / (b[1] - a[1])) inside = !inside;
+  }
+  return inside;
+}
+
 bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string &error) {
   std::istringstream lines(text);
   std::string line;

@@ -29,6 +29,13 @@ struct ChainShape {
 /// the chord from its last point to its first.
 ChainShape chain_shape(const double *p, int n, int stride, bool closed);
 
+/// True if (x, y) lies inside the polygon of n points (x, y at p[k*stride],
+/// p[k*stride+1]; closed by the segment from the last point to the first), by
+/// the even-odd rule (crossings of a ray towards +x).  Points exactly on an
+/// edge may go either way.  Used by the leak check: a soil particle whose
+/// centre is outside its bag's centre polygon has left the bag.
+bool inside_polygon(const double *p, int n, int stride, double x, double y);
+
 /// Atom IDs from text: whitespace-separated positive integers, '#' starts a
 /// comment to the end of the line.  On failure returns false and sets `error`
 /// ("line 3: 'abc' is not a positive integer atom ID").

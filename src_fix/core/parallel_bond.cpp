@@ -171,35 +171,11 @@ BondForce3D bond_step_3d(const BondLaw &law, const BondSection &s, double r0, co
 }
 
 BondBlocks bond_blocks(const BondLaw &law, const BondSection &s, double la, double lb) {
-  const double kna = law.kn * s.area, ksa = law.ks * s.area, kni = law.kn * s.inertia,
-               ksj = law.ks * s.polar;
-  BondBlocks b;
-  b.uu = std::max(kna, ksa);
-  b.u_tha = ksa * std::fabs(la);
-  b.u_thb = ksa * std::fabs(lb);
-  b.tha_tha = std::max(ksa * la * la + kni, ksj);
-  b.thb_thb = std::max(ksa * lb * lb + kni, ksj);
-  b.tha_thb = std::max(std::fabs(ksa * la * lb - kni), ksj);
-  return b;
+  return link_blocks(law.kn * s.area, law.ks * s.area, la, lb, law.kn * s.inertia, law.ks * s.polar);
 }
 
-void add_bond_rows(const BondBlocks &b, DofRow &ua, DofRow &tha, DofRow &ub, DofRow &thb) {
-  ua.add_block(b.uu, ua.mass);
-  ua.add_block(b.uu, ub.mass);
-  ua.add_block(b.u_tha, tha.mass);
-  ua.add_block(b.u_thb, thb.mass);
-  ub.add_block(b.uu, ub.mass);
-  ub.add_block(b.uu, ua.mass);
-  ub.add_block(b.u_tha, tha.mass);
-  ub.add_block(b.u_thb, thb.mass);
-  tha.add_block(b.tha_tha, tha.mass);
-  tha.add_block(b.tha_thb, thb.mass);
-  tha.add_block(b.u_tha, ua.mass);
-  tha.add_block(b.u_tha, ub.mass);
-  thb.add_block(b.thb_thb, thb.mass);
-  thb.add_block(b.tha_thb, tha.mass);
-  thb.add_block(b.u_thb, ua.mass);
-  thb.add_block(b.u_thb, ub.mass);
+BondBlocks bond_dashpot_blocks(const BondDashpots &c, double la, double lb) {
+  return link_blocks(c.normal, c.shear, la, lb, c.bend, c.twist);
 }
 
 }  // namespace core

@@ -238,24 +238,21 @@ BondForce3D bond_step_3d(const BondLaw &law, const BondSection &s, double r0, co
 // ---------------------------------------------------------------------------
 // Stiffness seen by the critical-time-step estimate (timestep.h).
 
-/// Spectral norms of the blocks of one bond's stiffness matrix, in the degrees
-/// of freedom u (translation) and theta (rotation) of A and B:
-///   |K_uAuA| = |K_uBuB| = |K_uAuB| = max(kn A, ks A)
-///   |K_uA thA| = |K_uB thA| = ks A lA,    |K_uA thB| = |K_uB thB| = ks A lB
-///   |K_thA thA| = max(ks A lA^2 + kn I, ks J),  |K_thB thB| likewise with lB
-///   |K_thA thB| = max(|ks A lA lB - kn I|, ks J)
-/// (shear spring at the bond centre couples translation and rotation.)  These
-/// do not depend on the bond's orientation, so the estimate holds for every
-/// orientation the chain takes during a run.
-struct BondBlocks {
-  double uu = 0.0, u_tha = 0.0, u_thb = 0.0, tha_tha = 0.0, thb_thb = 0.0, tha_thb = 0.0;
-};
+/// Blocks of one bond's stiffness matrix (timestep.h, LinkBlocks): the normal
+/// spring kn A, the shear spring ks A at the bond centre (lever arms lA, lB,
+/// which couples translation and rotation), bending kn I and twisting ks J.
+using BondBlocks = LinkBlocks;
 BondBlocks bond_blocks(const BondLaw &law, const BondSection &s, double la, double lb);
+
+/// Blocks of one bond's dashpots (bond_dashpots), same structure.
+BondBlocks bond_dashpot_blocks(const BondDashpots &c, double la, double lb);
 
 /// Adds one bond to the Gershgorin rows of its two particles: translation rows
 /// ua, ub (masses) and rotation rows tha, thb (moments of inertia).  Other
 /// springs on the same particles (contacts, walls) may be added to the same rows.
-void add_bond_rows(const BondBlocks &b, DofRow &ua, DofRow &tha, DofRow &ub, DofRow &thb);
+inline void add_bond_rows(const BondBlocks &b, DofRow &ua, DofRow &tha, DofRow &ub, DofRow &thb) {
+  add_link_rows(b, ua, tha, ub, thb);
+}
 
 }  // namespace core
 }  // namespace soilbag

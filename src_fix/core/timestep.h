@@ -24,6 +24,7 @@
 
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace soilbag {
 namespace core {
@@ -44,6 +45,85 @@ struct DofRow {
   /// Upper bound on omega^2 of every mode this DOF takes part in.
   double omega2_bound() const { return sum; }
 };
+
+/// Stiffness (or dashpot) blocks of a link between two bodies A and B, by
+/// their spectral norms, in the degrees of freedom u (translation) and theta
+/// (rotation) of A and B: a normal spring kn along the line of centres, a shear
+/// spring ks acting at a point at lever arms la, lb from the two centres, a
+/// bending spring kb and a twisting spring kw on the relative rotation:
+///   |K_uAuA| = |K_uBuB| = |K_uAuB| = max(kn, ks)
+///   |K_uA thA| = |K_uB thA| = ks lA,    |K_uA thB| = |K_uB thB| = ks lB
+///   |K_thA thA| = max(ks lA^2 + kb, kw),  |K_thB thB| likewise with lB
+///   |K_thA thB| = max(|ks lA lB - kb|, kw)
+/// A parallel bond is (kn A, ks A, kn I, ks J) at the bond centre; a granular
+/// contact is (kn, kt, 0, 0) at the contact point; a wall contact is a link to a
+/// body of infinite mass.  The norms do not depend on the link's orientation,
+/// so an estimate holds for every orientation a scene takes.
+struct LinkBlocks {
+  double uu = 0.0, u_tha = 0.0, u_thb = 0.0, tha_tha = 0.0, thb_thb = 0.0, tha_thb = 0.0;
+};
+LinkBlocks link_blocks(double kn, double ks, double la, double lb, double kb = 0.0, double kw = 0.0);
+
+/// Adds one link to the rows of one of its bodies: A (side_b false) or B; the
+/// other body has mass m_other and moment of inertia i_other (kInfiniteMass for
+/// a wall).  Used per side so that a rank adds only its owned particles' rows.
+void add_link_side(const LinkBlocks &b, bool side_b, DofRow &u, DofRow &th, double m_other, double i_other);
+
+/// Adds one link to both bodies' rows: translation ua, ub and rotation tha, thb.
+void add_link_rows(const LinkBlocks &b, DofRow &ua, DofRow &tha, DofRow &ub, DofRow &thb);
+
+/// What a spring is, for the message that names what sets the limit.
+enum class SpringKind { kNone = 0, kContact = 1, kWall = 2, kBond = 3 };
+
+/// How many springs of each kind an estimate counted.
+struct SpringCounts {
+  long n[4] = {0, 0, 0, 0};
+  void add(SpringKind k, long count = 1) { n[static_cast<int>(k)] += count; }
+  long of(SpringKind k) const { return n[static_cast<int>(k)]; }
+};
+
+/// Which spring contributed most to a row: its kind, the style that reported it
+/// (an index the caller maps to a name, -1: none), the partner atom ID (0: none).
+struct SpringRef {
+  SpringKind kind = SpringKind::kNone;
+  int source = -1;
+  long partner = 0;
+};
+
+/// All rows of one particle: stiffness and viscous damping (dashpots), in
+/// translation and rotation, and the largest single contribution to each
+/// stiffness row.  Every style that puts springs on the particle adds to the
+/// same rows, so the bound covers the sum over all its springs.
+struct ParticleRows {
+  DofRow ku, kth;   ///< stiffness: translation (mass), rotation (moment of inertia)
+  DofRow cu, cth;   ///< damping coefficients, same structure (Gershgorin of M^-1/2 C M^-1/2)
+  double top_u = 0.0, top_th = 0.0;
+  SpringRef ref_u, ref_th;
+
+  ParticleRows(double mass, double inertia) : ku(mass), kth(inertia), cu(mass), cth(inertia) {}
+  /// Adds a link (stiffness k, dashpots c or none) on side A or B of it.
+  void add(const LinkBlocks &k, const LinkBlocks *c, bool side_b, double m_other, double i_other,
+           const SpringRef &ref);
+};
+
+/// The largest row bounds over a set of particles (omega^2 of the stiffness,
+/// gamma of the damping, both 1/s units squared and 1/s) and where they are.
+struct RowsSummary {
+  double omega2 = 0.0;   ///< max over rows of the stiffness bound
+  int index = -1;        ///< particle of that row
+  bool rotation = false; ///< the row is a rotation
+  double gamma = 0.0;    ///< max over rows of the damping bound
+};
+RowsSummary summarize(const std::vector<ParticleRows> &rows);
+
+/// Stability limit of velocity Verlet for a linear system whose stiffness and
+/// damping bounds are omega2 and gamma (M^-1/2 K M^-1/2 <= omega2,
+/// M^-1/2 C M^-1/2 <= gamma): every mode obeys omega^2 dt^2 + 2 gamma dt < 4,
+/// so dt < 4 / (gamma + sqrt(gamma^2 + 4 omega2)).  With gamma = 2 beta omega
+/// this equals verlet_limit(omega2, beta).  The modal argument is exact for
+/// proportional damping; the scene's dashpots are not proportional, and taking
+/// both bounds at their maxima is the conservative combination.
+double damped_verlet_limit(double omega2, double gamma);
 
 /// Stability limit of velocity Verlet at angular frequency omega (2/omega),
 /// reduced by a viscous damping ratio beta >= 0: (2/omega)(sqrt(1+beta^2) - beta).

@@ -33,6 +33,7 @@
 #include "error.h"
 #include "group.h"
 #include "memory.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "style_args.h"
 #include "update.h"
@@ -66,7 +67,8 @@ enum Entry {
 /* ---------------------------------------------------------------------- */
 
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0),
+    : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
+      leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false),
       three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
       dt_limit_(kInf), local_rows_max_(0) {
@@ -142,10 +144,34 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       if (n < 0) fail(std::string("keyword 'local' must be >= 0, got ") + arg[iarg + 1]);
       local_every_ = static_cast<int>(n);
       iarg += 2;
+    } else if (!std::strcmp(key, "leak")) {
+      args.need(iarg, narg, 2, key, "'N group-ID' (group-ID 'none': bonds only)");
+      const long n = args.integer(arg[iarg + 1], "keyword 'leak'");
+      if (n < 1) fail(std::string("keyword 'leak' needs N >= 1 steps, got ") + arg[iarg + 1]);
+      leak_every_ = static_cast<int>(n);
+      leak_group_ = std::strcmp(arg[iarg + 2], "none") ? arg[iarg + 2] : "";
+      if (!leak_group_.empty() && group->find(arg[iarg + 2]) < 0)
+        fail(std::string("keyword 'leak': group '") + arg[iarg + 2] + "' does not exist");
+      if (!leak_group_.empty() && three_d_)
+        fail("keyword 'leak' with a group is for 2D (the test is inside the polygon of a closed chain)");
+      iarg += 3;
+    } else if (!std::strcmp(key, "leak_stretch")) {
+      args.need(iarg, narg, 1, key, "a bond strain > 0");
+      leak_stretch_ = positive(key, arg[iarg + 1]);
+      iarg += 2;
+    } else if (!std::strcmp(key, "leak_action")) {
+      args.need(iarg, narg, 1, key, "'warn' or 'error'");
+      const char *v = arg[iarg + 1];
+      if (!std::strcmp(v, "warn")) leak_error_ = false;
+      else if (!std::strcmp(v, "error")) leak_error_ = true;
+      else fail(std::string("keyword 'leak_action' needs 'warn' or 'error', got '") + v + "'");
+      iarg += 2;
     } else {
       fail(std::string("unknown keyword '") + key + "'");
     }
   }
+  if (leak_every_ > 0 && leak_group_.empty() && !(leak_stretch_ > 0.0))
+    fail("keyword 'leak N none' checks the bonds only and needs 'leak_stretch' (the strain limit)");
   if (chain_ids.empty()) fail("needs at least one 'chain ids first last closed|open' or 'chain file path closed|open'");
 
   // topology: flat atom list, bonds in chain order
@@ -220,7 +246,13 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
 
   scalar_flag = 1;
   vector_flag = 1;
-  size_vector = kBlock * (1 + (chains_.size() > 1 ? static_cast<int>(chains_.size()) : 0));
+  size_vector = kBlock * (1 + (chains_.size() > 1 ? static_cast<int>(chains_.size()) : 0)) + kLeakEntries;
+  leak_count_[0] = leak_count_[1] = 0.0;
+  if (leak_every_ > 0) {
+    nevery = leak_every_;
+    in_chain_.assign(*std::max_element(atoms_.begin(), atoms_.end()) + 1, 0);
+    for (int tag : atoms_) in_chain_[tag] = 1;
+  }
   vector_.assign(size_vector, 0.0);
   global_freq = 1;
   extscalar = 0;
@@ -242,7 +274,7 @@ FixBagChain::~FixBagChain() {
   if (array_local) memory->destroy(array_local);
 }
 
-int FixBagChain::setmask() { return PRE_FORCE; }
+int FixBagChain::setmask() { return PRE_FORCE | (leak_every_ > 0 ? END_OF_STEP : 0); }
 
 void FixBagChain::fail(const std::string &msg) const {
   soilbag::StyleArgs(lmp, "Fix", "bag/chain", id).fail(msg);
@@ -384,6 +416,7 @@ void FixBagChain::init() {
   if (!comm->ghost_velocity)
     fail("needs the velocities of ghost atoms: add 'communicate single vel yes' before the run");
   check_timestep();
+  if (leak_every_ > 0) init_leak_check();
 }
 
 // Critical time step of the bond springs (translation and rotation, with the
@@ -425,6 +458,9 @@ void FixBagChain::check_timestep() {
   }
   dt_limit_ = limit.dt;
   dt_what_ = limit.what;
+  // a scene-wide check (fix timestep/critical) covers the bonds with all other springs on the same particles
+  for (int k = 0; k < modify->nfix; ++k)
+    if (!std::strcmp(modify->fix[k]->style, soilbag::kSceneTimestepStyle)) return;
   const double dt = update->dt;
   if (comm->me == 0) {
     const std::string text = "Fix bag/chain " + std::string(id) + ": critical time step of the bonds " +
@@ -444,6 +480,125 @@ void FixBagChain::check_timestep() {
                              dt_what_ + ")";
     error->warning(FLERR, text.c_str());
   }
+}
+
+/* ---------------------------------------------------------------------- */
+// Leak check: atoms of the leak group whose centre is outside every closed
+// chain's centre polygon, and bonds longer than their limit length.
+
+// Limit lengths (at every run: the particles may have grown between runs).
+void FixBagChain::init_leak_check() {
+  leak_groupbit_ = 0;
+  double dmin = kInf;
+  if (!leak_group_.empty()) {
+    const int g = group->find(leak_group_.c_str());
+    if (g < 0) fail("keyword 'leak': group '" + leak_group_ + "' does not exist");
+    leak_groupbit_ = group->bitmask[g];
+    if (std::none_of(chains_.begin(), chains_.end(), [](const Chain &c) { return c.closed; }))
+      fail("keyword 'leak' with group '" + leak_group_ + "' needs a closed chain (a bag) to stay in");
+    double mine = kInf;
+    for (int i = 0; i < atom->nlocal; ++i)
+      if ((atom->mask[i] & leak_groupbit_) && !(atom->tag[i] < static_cast<int>(in_chain_.size()) && in_chain_[atom->tag[i]]))
+        mine = std::min(mine, 2.0 * atom->radius[i]);
+    MPI_Allreduce(&mine, &dmin, 1, MPI_DOUBLE, MPI_MIN, world);
+    if (!std::isfinite(dmin) && !(leak_stretch_ > 0.0))
+      fail("keyword 'leak': group '" + leak_group_ + "' has no particle outside the chains, so no default 'leak_stretch'");
+  }
+  const std::vector<double> g = gather_atoms();
+  leak_length_.resize(bonds_.size());
+  for (size_t b = 0; b < bonds_.size(); ++b)
+    leak_length_[b] = leak_stretch_ > 0.0 ? r0_[b] * (1.0 + leak_stretch_)
+                                          : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
+}
+
+void FixBagChain::end_of_step() { check_leaks(); }
+
+void FixBagChain::check_leaks() {
+  // this rank's findings: atoms (ID, x, y) and bonds (index, length)
+  std::vector<double> atoms_out, bonds_out;
+  double **x = atom->x;
+  for (const Work &w : work_) {
+    if (!w.reports() || (w.flags & kFlagBroken)) continue;
+    double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
+    min_image(d);
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (r > leak_length_[w.bond]) bonds_out.insert(bonds_out.end(), {static_cast<double>(w.bond), r});
+  }
+  if (leak_groupbit_) {
+    const std::vector<double> g = gather_atoms();
+    std::vector<std::vector<double>> polygons;
+    for (int c = 0; c < chain_count(); ++c) {
+      if (!chains_[c].closed) continue;
+      polygons.emplace_back();
+      unwrap_chain(g, c, polygons.back());
+    }
+    for (int i = 0; i < atom->nlocal; ++i) {
+      const int tag = atom->tag[i];
+      if (!(atom->mask[i] & leak_groupbit_) || (tag < static_cast<int>(in_chain_.size()) && in_chain_[tag])) continue;
+      bool inside = false;
+      for (const std::vector<double> &p : polygons) {
+        double d[3] = {x[i][0] - p[0], x[i][1] - p[1], 0.0};  // the atom's image nearest the polygon
+        min_image(d);
+        if (core::inside_polygon(p.data(), static_cast<int>(p.size() / 3), 3, p[0] + d[0], p[1] + d[1])) {
+          inside = true;
+          break;
+        }
+      }
+      if (!inside) atoms_out.insert(atoms_out.end(), {static_cast<double>(tag), x[i][0], x[i][1]});
+    }
+  }
+  // every rank gets every finding (the lists are short: a leak is an event)
+  auto gather = [&](const std::vector<double> &mine) {
+    int n = static_cast<int>(mine.size());
+    std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+    for (int r = 1; r < comm->nprocs; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    std::vector<double> all(offsets.back() + counts.back());
+    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, world);
+    return all;
+  };
+  const std::vector<double> atoms_all = gather(atoms_out), bonds_all = gather(bonds_out);
+  leak_count_[0] = static_cast<double>(atoms_all.size() / 3);
+  leak_count_[1] = static_cast<double>(bonds_all.size() / 2);
+  if (atoms_all.empty() && bonds_all.empty()) return;
+
+  // the new findings, in ID / bond order (identical on every rank)
+  std::vector<std::pair<int, std::string>> news_atoms, news_bonds;
+  for (size_t k = 0; k < atoms_all.size(); k += 3) {
+    const int tag = static_cast<int>(atoms_all[k]);
+    if (std::binary_search(leaked_.begin(), leaked_.end(), tag)) continue;
+    news_atoms.emplace_back(tag, "atom ID " + std::to_string(tag) + " of group '" + leak_group_ + "' at (" +
+                                     fmt(atoms_all[k + 1]) + ", " + fmt(atoms_all[k + 2]) + ")");
+  }
+  for (size_t k = 0; k < bonds_all.size(); k += 2) {
+    const int b = static_cast<int>(bonds_all[k]);
+    if (std::binary_search(stretched_.begin(), stretched_.end(), b)) continue;
+    news_bonds.emplace_back(b, bond_name(b) + " at strain " + fmt(bonds_all[k + 1] / r0_[b] - 1.0) + " (limit " +
+                                   fmt(leak_length_[b] / r0_[b] - 1.0) + ")");
+  }
+  if (news_atoms.empty() && news_bonds.empty()) return;
+  std::sort(news_atoms.begin(), news_atoms.end());
+  std::sort(news_bonds.begin(), news_bonds.end());
+  auto listing = [](const std::vector<std::pair<int, std::string>> &items) {
+    std::string s;
+    const size_t shown = std::min<size_t>(items.size(), 5);
+    for (size_t k = 0; k < shown; ++k) s += (k ? "; " : "") + items[k].second;
+    if (items.size() > shown) s += "; and " + std::to_string(items.size() - shown) + " more";
+    return s;
+  };
+  std::string text = "at step " + std::to_string(static_cast<long>(update->ntimestep)) + ": ";
+  if (!news_atoms.empty())
+    text += std::to_string(news_atoms.size()) + " particle(s) left the bag (centre outside every closed chain): " +
+            listing(news_atoms);
+  if (!news_bonds.empty())
+    text += std::string(news_atoms.empty() ? "" : "; ") + std::to_string(news_bonds.size()) +
+            " bond(s) stretched beyond the leak limit: " + listing(news_bonds);
+  if (leak_error_) fail(text);
+  if (comm->me == 0) error->warning(FLERR, ("Fix bag/chain " + std::string(id) + ": " + text).c_str());
+  for (const auto &a : news_atoms) leaked_.push_back(a.first);
+  for (const auto &b : news_bonds) stretched_.push_back(b.first);
+  std::sort(leaked_.begin(), leaked_.end());
+  std::sort(stretched_.begin(), stretched_.end());
 }
 
 /* ---------------------------------------------------------------------- */
@@ -738,6 +893,7 @@ double FixBagChain::compute_scalar() {
 }
 
 double FixBagChain::compute_vector(int n) {
+  if (n >= size_vector - kLeakEntries) return leak_count_[n - (size_vector - kLeakEntries)];
   ensure_stats();
   return vector_[n];
 }
@@ -813,6 +969,45 @@ void FixBagChain::for_each_interaction(const std::function<void(const soilbag::I
       it.f[k] = w.f[k];
     }
     visit(it);
+  }
+}
+
+void FixBagChain::add_stiffness(std::vector<core::ParticleRows> &rows, double, int source,
+                                core::SpringCounts &counts) {
+  const int nlocal = atom->nlocal;
+  double **x = atom->x;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  const double c = inertia_factor(three_d_);
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    const int i = local_index(bonds_[b].lo), j = local_index(bonds_[b].hi);
+    const bool own_i = i >= 0 && i < nlocal, own_j = j >= 0 && j < nlocal;
+    if (!own_i && !own_j) continue;
+    const int o = own_i ? i : j;  // an owned atom holds the bond's state
+    const int slot = find_slot(o, static_cast<int>(b));
+    if (slot >= 0 && slots_[o][slot * kSlot + kBrokenFlag] != 0.0) continue;
+    // a partner out of reach (an error for the bond loop) stands in with the owned atom's size
+    const int a = i >= 0 ? i : o, e = j >= 0 ? j : o;
+    double r;
+    if (i >= 0 && j >= 0) {
+      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+      min_image(d);
+      r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    } else {
+      r = slot >= 0 ? slots_[o][slot * kSlot + kLastLength] : radius[a] + radius[e];
+    }
+    const double ra = radius[a], rb = radius[e], ma = rmass[a], mb = rmass[e];
+    const double ia = c * ma * ra * ra, ib = c * mb * rb * rb;
+    const core::BondSection sec = three_d_ ? core::bond_section_3d(ra, rb, lambda_)
+                                           : core::bond_section_2d(ra, rb, lambda_, thickness_);
+    double la, lb;
+    core::bond_lever_arms(r, ra, rb, la, lb);
+    const core::BondBlocks k = core::bond_blocks(law_, sec, la, lb);
+    core::BondBlocks damp;
+    if (law_.beta > 0.0) damp = core::bond_dashpot_blocks(core::bond_dashpots(law_, sec, ma, mb, ia, ib), la, lb);
+    const core::BondBlocks *dp = law_.beta > 0.0 ? &damp : nullptr;
+    if (own_i) rows[i].add(k, dp, false, mb, ib, {core::SpringKind::kBond, source, bonds_[b].hi});
+    if (own_j) rows[j].add(k, dp, true, ma, ia, {core::SpringKind::kBond, source, bonds_[b].lo});
+    if (own_i) counts.add(core::SpringKind::kBond);
   }
 }
 

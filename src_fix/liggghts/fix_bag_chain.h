@@ -23,7 +23,7 @@ FixStyle(bag/chain,FixBagChain)
 
 namespace LAMMPS_NS {
 
-class FixBagChain : public Fix, public soilbag::InteractionSource {
+class FixBagChain : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
  public:
   FixBagChain(class LAMMPS *, int, char **);
   ~FixBagChain() override;
@@ -31,6 +31,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   void init() override;
   void setup_pre_force(int) override;
   void pre_force(int) override;
+  void end_of_step() override;
   double compute_scalar() override;
   double compute_vector(int) override;
   void write_restart(FILE *) override;
@@ -51,6 +52,11 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   /// the atom of lower ID, owned here; f is the force on A, dashpots included).
   void for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit) override;
 
+  /// soilbag::StiffnessSource: every intact bond (slack ones too: they carry
+  /// again once stretched), translation and rotation, with its dashpots.
+  void add_stiffness(std::vector<soilbag::core::ParticleRows> &rows, double reach, int source,
+                     soilbag::core::SpringCounts &counts) override;
+
   // Chain geometry for other styles.  chain_shape() is collective (every rank calls it).
   int chain_count() const { return static_cast<int>(chains_.size()); }
   std::vector<int> chain_ids(int chain) const;
@@ -59,6 +65,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   double critical_timestep() const { return dt_limit_; }
 
   static constexpr int kBlock = 14;  // global vector entries per block (fix-wide, then per chain)
+  static constexpr int kLeakEntries = 2;  // then: atoms outside their bag, over-stretched bonds (leak check)
 
  private:
   struct Chain {
@@ -102,6 +109,16 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   double lambda_, thickness_;
   double dt_warn_;     // warn above this fraction of the limit; <= 0: no check
   int local_every_;    // per-bond local data every N steps, 0: none
+  // leak check (keywords leak, leak_stretch, leak_action): every leak_every_ steps
+  int leak_every_;                 // 0: off
+  std::string leak_group_;         // atoms that must stay inside a closed chain ("": bonds only)
+  int leak_groupbit_;
+  double leak_stretch_;            // bond strain limit; < 0: the gap admits the group's smallest particle
+  bool leak_error_;                // error (true) or warning
+  std::vector<double> leak_length_;  // per bond: length above which it counts as over-stretched
+  std::vector<char> in_chain_;     // by atom ID: belongs to a chain (not tested against the polygons)
+  std::vector<int> leaked_, stretched_;  // already reported (atom IDs, bond indices; sorted)
+  double leak_count_[kLeakEntries];
   bool three_d_;
 
   double **slots_;
@@ -129,6 +146,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource {
   void ensure_stats();
   void fill_local();
   void check_timestep();
+  void init_leak_check();
+  void check_leaks();
 };
 
 }  // namespace LAMMPS_NS

@@ -293,15 +293,7 @@ void FixWallServo::init() {
     if (!input->variable->equalstyle(var_index_))
       fail("variable '" + var_name_ + "' is not an equal-style variable");
   }
-  const double dt = update->dt;
-  const double limit = 0.5 * neighbor->skin / dt;
-  if (motion_ == kServoTarget || motion_ == kServoProgram) {
-    if (!(gains_.vmax < limit))
-      fail("vmax " + number_text(gains_.vmax) + " is not below skin/(2 dt) = " + number_text(limit) +
-           ": lower vmax or the time step, or raise the neighbor skin");
-    if (!(gains_.approach < limit))
-      fail("approach " + number_text(gains_.approach) + " is not below skin/(2 dt) = " + number_text(limit));
-  }
+  check_servo_speed();
   if (area_from_box_) {
     const int a = (axis_ + 1) % 3, b = (axis_ + 2) % 3;
     if (domain->dimension == 2) area_ = domain->prd[axis_ == 0 ? 1 : 0];
@@ -319,6 +311,22 @@ void FixWallServo::init() {
       }
   }
 }
+
+// A servo wall moves at most vmax (approach) per unit time: less than half the
+// skin per step, so the neighbor lists see every particle it can reach.
+void FixWallServo::check_servo_speed() const {
+  if (motion_ != kServoTarget && motion_ != kServoProgram) return;
+  const double limit = 0.5 * neighbor->skin / update->dt;
+  if (!(gains_.vmax < limit))
+    fail("vmax " + number_text(gains_.vmax) + " is not below skin/(2 dt) = " + number_text(limit) +
+         ": lower vmax or the time step, or raise the neighbor skin");
+  if (!(gains_.approach < limit))
+    fail("approach " + number_text(gains_.approach) + " is not below skin/(2 dt) = " + number_text(limit));
+}
+
+// The time step changed (timestep command between runs, fix timestep/critical
+// during one): the servo law reads dt every step; only its speed limit depends on it.
+void FixWallServo::reset_dt() { check_servo_speed(); }
 
 void FixWallServo::check_wall_in_box() const {
   const double lo = domain->boxlo[axis_], hi = domain->boxhi[axis_];
@@ -342,6 +350,9 @@ core::TimestepLimit FixWallServo::timestep_limit() {
 }
 
 void FixWallServo::check_timestep() {
+  // a scene-wide check (fix timestep/critical) covers this wall's springs with all others on the same particles
+  for (int k = 0; k < modify->nfix; ++k)
+    if (!std::strcmp(modify->fix[k]->style, soilbag::kSceneTimestepStyle)) return;
   const core::TimestepLimit lim = timestep_limit();
   if (!std::isfinite(lim.dt)) return;
   const double dt = update->dt;
@@ -353,6 +364,23 @@ void FixWallServo::check_timestep() {
     const std::string text = std::string("Fix wall/servo ") + id + ": time step " + number_text(dt) +
                              " is above half the stable limit " + number_text(lim.dt) + " of the " + lim.what;
     error->warning(FLERR, text.c_str());
+  }
+}
+
+void FixWallServo::add_stiffness(std::vector<core::ParticleRows> &rows, double reach, int source,
+                                 core::SpringCounts &counts) {
+  double **x = atom->x;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  const int *mask = atom->mask, *type = atom->type;
+  const core::SpringRef ref{core::SpringKind::kWall, source, 0};
+  for (int i = 0; i < atom->nlocal; ++i) {
+    if (!(mask[i] & groupbit)) continue;
+    if (!(side_ * (x[i][axis_] - pos_) - radius[i] < reach)) continue;
+    const core::WallContactLaw &law = law_[type[i]];
+    const core::LinkBlocks k = core::link_blocks(law.kn, law.kt, radius[i], 0.0);
+    const core::LinkBlocks c = core::link_blocks(core::wall_dashpot(law, rmass[i]), 0.0, radius[i], 0.0);
+    rows[i].add(k, &c, false, core::kInfiniteMass, core::kInfiniteMass, ref);
+    counts.add(core::SpringKind::kWall);
   }
 }
 

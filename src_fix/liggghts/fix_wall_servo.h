@@ -23,7 +23,7 @@ FixStyle(wall/servo,FixWallServo)
 
 namespace LAMMPS_NS {
 
-class FixWallServo : public Fix, public soilbag::InteractionSource {
+class FixWallServo : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
  public:
   FixWallServo(class LAMMPS *, int, char **);
   ~FixWallServo();
@@ -34,6 +34,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource {
   void post_force(int);
   double compute_vector(int);
   int modify_param(int, char **);
+  void reset_dt();
 
   void write_restart(FILE *);
   void restart(char *);
@@ -51,6 +52,12 @@ class FixWallServo : public Fix, public soilbag::InteractionSource {
   // soilbag::InteractionSource: one kWallContact per touching particle, A the
   // particle, xb = xc = the contact point, f the force on the particle.
   void for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit);
+
+  // soilbag::StiffnessSource: for every particle of the group whose gap to the
+  // wall is below `reach`, the wall contact as a link to a fixed body: kn, kt of
+  // its type at a lever arm of its radius, the normal dashpot of beta.
+  void add_stiffness(std::vector<soilbag::core::ParticleRows> &rows, double reach, int source,
+                     soilbag::core::SpringCounts &counts);
 
   // Accessors for a scene-wide time-step check and for other styles.
   /// Contact law of atom type `type` (1..ntypes) against this wall.
@@ -124,6 +131,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource {
   double evaluate_variable();
   void check_wall_in_box() const;
   void check_timestep();
+  void check_servo_speed() const;
   void fill_local_array();
   [[noreturn]] void fail(const std::string &msg) const;
 };

@@ -1,13 +1,18 @@
-// Interface through which the package's force-producing styles (fix wall/servo:
-// wall contacts; fix bag/chain: bonds) report their interactions to the ones
-// that measure (fix stress/region: Love-Weber stress, fabric; the time-step
-// check).  A style implements it next to its Fix base:
-//     class FixWallServo : public Fix, public soilbag::InteractionSource { ... };
-// and a consumer finds it with dynamic_cast over modify->fix[].
+// Interfaces through which the package's force-producing styles (fix wall/servo:
+// wall contacts; fix bag/chain: bonds) report to the styles that measure or
+// check: InteractionSource gives the forces (fix stress/region: Love-Weber
+// stress, fabric), StiffnessSource the springs (fix timestep/critical: one
+// critical time step over every spring of the scene).  A style implements them
+// next to its Fix base:
+//     class FixWallServo : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource { ... };
+// and a consumer finds them with dynamic_cast over modify->fix[].
 #ifndef SOILBAG_INTERACTIONS_H
 #define SOILBAG_INTERACTIONS_H
 
 #include <functional>
+#include <vector>
+
+#include "timestep.h"
 
 namespace soilbag {
 
@@ -34,6 +39,25 @@ class InteractionSource {
   /// computation.
   virtual void for_each_interaction(const std::function<void(const Interaction &)> &visit) = 0;
 };
+
+class StiffnessSource {
+ public:
+  virtual ~StiffnessSource() = default;
+  /// Adds the springs and dashpots this style puts on this rank's owned atoms
+  /// (local index i < nlocal) to rows[i] (core/timestep.h: ParticleRows, one
+  /// per owned atom, mass and moment of inertia already set): every spring
+  /// acting now and every one that may act before the next check, i.e. contacts
+  /// whose gap is below `reach` (a distance).  Each link is added with
+  /// SpringRef{kind, source, partner atom ID (0: a wall)}, and counted in
+  /// `counts` once over all ranks (by the owner of the link's atom A).  Called
+  /// on every rank (it may be collective).
+  virtual void add_stiffness(std::vector<core::ParticleRows> &rows, double reach, int source,
+                             core::SpringCounts &counts) = 0;
+};
+
+/// Name of the scene-wide check: a style whose own time-step check covers only
+/// its springs skips that check when a fix of this style is defined.
+constexpr const char *kSceneTimestepStyle = "timestep/critical";
 
 }  // namespace soilbag
 

@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "eigen_helpers.h"
 #include "parallel_bond.h"
 #include "timestep.h"
 
@@ -359,36 +360,6 @@ std::vector<double> chain_stiffness(int n, double kna, double ksa, double kni, d
 }
 
 // Largest eigenvalue of a symmetric matrix (cyclic Jacobi).
-double largest_eigenvalue(std::vector<double> a, int n) {
-  for (int sweep = 0; sweep < 100; ++sweep) {
-    double off = 0.0;
-    for (int p = 0; p < n; ++p)
-      for (int q = p + 1; q < n; ++q) off += a[p * n + q] * a[p * n + q];
-    if (off < 1e-30) break;
-    for (int p = 0; p < n; ++p)
-      for (int q = p + 1; q < n; ++q) {
-        const double apq = a[p * n + q];
-        if (std::fabs(apq) < 1e-300) continue;
-        const double theta = 0.5 * (a[q * n + q] - a[p * n + p]) / apq;
-        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
-        const double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
-        for (int k = 0; k < n; ++k) {
-          const double akp = a[k * n + p], akq = a[k * n + q];
-          a[k * n + p] = c * akp - s * akq;
-          a[k * n + q] = s * akp + c * akq;
-        }
-        for (int k = 0; k < n; ++k) {
-          const double apk = a[p * n + k], aqk = a[q * n + k];
-          a[p * n + k] = c * apk - s * aqk;
-          a[q * n + k] = s * apk + c * aqk;
-        }
-      }
-  }
-  double big = a[0];
-  for (int i = 1; i < n; ++i) big = std::max(big, a[i * n + i]);
-  return big;
-}
-
 // Integrates the chain with velocity Verlet and the bond law from a tiny random
 // perturbation; returns the largest displacement reached.
 double chain_growth(int n, double dt, int steps, double m, double inertia) {
@@ -442,7 +413,7 @@ TEST(ParallelBondTimestep, EstimateIsSafeAndTightAgainstTheExactLimit) {
     for (int i = 0; i < dof; ++i)
       for (int j = 0; j < dof; ++j)
         k[i * dof + j] /= std::sqrt((i % 3 == 2 ? inertia : m) * (j % 3 == 2 ? inertia : m));
-    const double exact = verlet_limit(largest_eigenvalue(k, dof));
+    const double exact = verlet_limit(soilbag_test::largest_eigenvalue(k, dof));
     // estimate: block Gershgorin over the bonds
     std::vector<DofRow> tr(n, DofRow(m)), rot(n, DofRow(inertia));
     for (int b = 0; b + 1 < n; ++b) add_bond_rows(bond_blocks(law, s, l, l), tr[b], rot[b], tr[b + 1], rot[b + 1]);
