@@ -1,13 +1,15 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, clean, help.
+# Other targets: deps, configure, build, bench, stability, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
-#            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks).
+#            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
+#            SIZE (stability cases: small or full, default small).
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 NP ?= 2
+SIZE ?= small
 PYTHON ?=
 CMAKE_ARGS ?=
 
@@ -17,7 +19,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench clean help
+.PHONY: all run test deps configure build bench stability clean help
 
 all: build
 
@@ -44,6 +46,10 @@ run: build
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD)
+
+# the stiff and extreme cases (docs/stability.md); SIZE=full for the paper's sample
+stability: build
+	@"$(py)" -m soilbag.stability --size $(SIZE) --np $(NP) --build $(BUILD) --out runs/stability
 
 clean:
 	rm -rf $(BUILD) runs

@@ -48,20 +48,16 @@ def stiffness(x: np.ndarray, y: np.ndarray, links: list[Link]) -> np.ndarray:
             d = math.hypot(dx, dy)
             nx, ny = dx / d, dy / d
         tx, ty = -ny, nx
-        gn = np.zeros(3 * n)
-        gt = np.zeros(3 * n)
-        gb = np.zeros(3 * n)
-        i = 3 * ln.i
         # relative displacement of B against A: normal (uB - uA).n, slip (uB - uA).t - lA thA - lB thB
-        gn[i:i + 2] = (-nx, -ny)
-        gt[i:i + 3] = (-tx, -ty, -ln.li)
-        gb[i + 2] = -1.0
+        idx = [3 * ln.i, 3 * ln.i + 1, 3 * ln.i + 2]
+        gn, gt, gb = [-nx, -ny, 0.0], [-tx, -ty, -ln.li], [0.0, 0.0, -1.0]
         if ln.j >= 0:
-            j = 3 * ln.j
-            gn[j:j + 2] = (nx, ny)
-            gt[j:j + 3] = (tx, ty, -ln.lj)
-            gb[j + 2] = 1.0
-        k += ln.kn * np.outer(gn, gn) + ln.ks * np.outer(gt, gt) + ln.kb * np.outer(gb, gb)
+            idx += [3 * ln.j, 3 * ln.j + 1, 3 * ln.j + 2]
+            gn += [nx, ny, 0.0]
+            gt += [tx, ty, -ln.lj]
+            gb += [0.0, 0.0, 1.0]
+        gn, gt, gb = np.array(gn), np.array(gt), np.array(gb)
+        k[np.ix_(idx, idx)] += ln.kn * np.outer(gn, gn) + ln.ks * np.outer(gt, gt) + ln.kb * np.outer(gb, gb)
     return k
 
 
