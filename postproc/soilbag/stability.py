@@ -227,6 +227,50 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
     return o
 
 
+PREP_ONLY = ("stages_rigid", "f_rigid", "stages", "stage_steps", "tol", "relax_max")
+
+
+def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, steps: int = 20000, build=None,
+              bisections: int = 5, log=print) -> dict:
+    """Observed blow-up threshold of a prepared sample (decks/extreme/in.threshold):
+    bisection on a fixed time step between the estimate and 4 times it.  Stable:
+    the run ends without an engine error and its kinetic energy stays below 100
+    times that of the run at half the estimate."""
+    base = {k: v for k, v in SIZES[size]["test"].items() if k in ("B", "H", "preload", "fmax", "rate")}
+    base.update({k: v for k, v in case.prep.items() if k not in PREP_ONLY})
+    base.update({"libdir": DECKS / "lib", "restart": prep_dir / "soil_packed.restart",
+                 "chainfile": prep_dir / "bag.chains", "steps": steps})
+    deck = DECKS / "extreme" / "in.threshold"
+
+    def go(dt, tag):
+        folder = out / f"dt_{tag}"
+        res = run_deck(deck, folder, np=ranks, variables=base | {"out": folder, "dt": dt}, build=build, check=False,
+                       timeout=3600)
+        ke = read_table(folder / "threshold.txt")["E_kin[J]"] if (folder / "threshold.txt").exists() else [math.inf]
+        return res, float(np.max(ke)) if len(ke) else math.inf
+
+    res, _ = go(1e-9, "probe")
+    est = float(REPORT.findall(res.output)[0][0]) if REPORT.findall(res.output) else math.nan
+    _, ke_ref = go(0.5 * est, "ref")
+
+    def stable(dt):
+        r, ke = go(dt, f"{dt:.4g}")
+        ok = r.returncode == 0 and ke < 100 * ke_ref
+        log(f"    dt {dt:.4g} s ({dt / est:.2f} of the estimate): {'stable' if ok else 'blows up'}"
+            f"{'' if r.returncode == 0 else ': ' + (r.errors() or ['?'])[0][:160]}")
+        return ok
+
+    lo, hi = est, 4 * est
+    est_stable = stable(lo)
+    while stable(hi) and hi < 64 * est:
+        lo, hi = hi, 2 * hi
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return {"case": case.name, "estimate": est, "estimate_stable": est_stable, "stable": lo, "unstable": hi,
+            "ratio": est / hi}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--size", choices=sorted(SIZES), default="small")
@@ -234,8 +278,25 @@ def main(argv=None) -> int:
     p.add_argument("--cases", nargs="*", default=[c.name for c in CASES], choices=[c.name for c in CASES])
     p.add_argument("--out", default=str(ROOT / "runs" / "stability"))
     p.add_argument("--build", default=None)
+    p.add_argument("--threshold", action="store_true",
+                   help="measure the observed blow-up threshold of each case's prepared sample instead")
     a = p.parse_args(argv)
     out = Path(a.out).resolve() / a.size
+    if a.threshold:
+        lines = ["| case | estimate [s] | stable at the estimate | largest stable dt [s] | smallest unstable dt [s] | "
+                 "estimate / unstable |", "|---|---|---|---|---|---|"]
+        for name in a.cases:
+            case = BY_NAME[name]
+            key = "baseline" if case.shares_prep else name
+            prep_dir = out / key / "prep"
+            if not (prep_dir / "soil_packed.restart").exists():
+                prepare(BY_NAME[key], a.size, prep_dir, a.np, a.build)
+            t = threshold(case, a.size, prep_dir, out / name / "threshold", a.np, build=a.build)
+            lines.append(f"| {name} | {t['estimate']:.3g} | {'yes' if t['estimate_stable'] else 'NO'} | "
+                         f"{t['stable']:.3g} | {t['unstable']:.3g} | {t['ratio']:.2f} |")
+            print(lines[-1], flush=True)
+        (out / "threshold.md").write_text("\n".join(lines) + "\n")
+        return 0
     cache: dict = {}
     rows = []
     for name in a.cases:
