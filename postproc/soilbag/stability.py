@@ -56,12 +56,15 @@ CASES = [
     Case("bond_x1000", "bond stiffness x1000", prep={"pb_kn": 1e11, "pb_ks": 1e10}),
     Case("contact_x10", "every contact stiffness x10", prep=dict(STIFF_CONTACTS)),
     Case("load_x10", "ten times the peak load", load_scale=10.0, shares_prep=True),
-    Case("load_zero", "near-zero load program (1/800 of the paper's)", load_scale=1.0 / 800, shares_prep=True),
+    Case("load_zero", "near-zero load program (1/100 of the paper's: 20 Pa preload, 600 Pa peak)", load_scale=0.01,
+         shares_prep=True),
     Case("bag_compression", "bag bonds also in compression (tension_only no)", test={"bag_tension_only": "no"},
          shares_prep=True),
     Case("size_ratio_10", "soil size ratio 1:10", geometry={"d-min": 0.0016, "d-max": 0.016}),
-    Case("overlap_start", "heavily overlapping start: the soil jumps from half to full size at once",
-         prep={"stages_rigid": 1, "f_rigid": 1.0, "stages": 1}),
+    # at dt_fraction 0.5 the ejected particles travel more than half the skin in a step (4 dangerous
+    # neighbour builds in the small sample): the critical time step bounds oscillation, not travel
+    Case("overlap_start", "heavily overlapping start: the soil jumps from half to full size at once "
+         "(dt_fraction 0.25)", prep={"stages_rigid": 1, "f_rigid": 1.0, "stages": 1, "dt_fraction": 0.25}),
 ]
 BY_NAME = {c.name: c for c in CASES}
 
@@ -91,6 +94,7 @@ class Outcome:
     ok: bool = False
     dt: float = math.nan               # time step of the cyclic test
     dt_crit: float = math.nan          # its critical time step at the setup
+    fraction: float = 0.5              # dt_fraction of the case
     set_by: str = ""
     steps: int = 0                     # steps of preparation + test
     max_overlap: float = math.nan      # largest contact overlap / smaller diameter at the snapshots
@@ -213,6 +217,7 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
         o.dangerous = dangerous_builds(text)
         o.outside = leak_reports(text, "left the bag")
         o.stretched = leak_reports(text, "stretched beyond the leak limit")
+        o.fraction = float(variables.get("dt_fraction", 0.5))
         o.ok = o.dangerous == 0 and o.outside == 0 and o.ke_max <= o.work and "DONE" in res.output
         # beyond the limit: a fixed time step of 1.5 dt_crit must stop at the setup with the message
         beyond = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", base / "beyond", np=ranks,

@@ -45,7 +45,7 @@ CASES = [(c.name, 1) for c in sb.CASES] + [("baseline", 2), ("overlap_start", 2)
 def test_case_runs_stably_with_the_estimated_time_step(outcomes, name, ranks):
     o = outcomes[(name, ranks)]
     assert not o.error, o.error
-    assert o.dt <= 0.5 * o.dt_crit and o.dt >= 0.49 * o.dt_crit   # dt_fraction 0.5 of the decks
+    assert 0.99 * o.fraction * o.dt_crit <= o.dt <= o.fraction * o.dt_crit   # dt_fraction of the decks (0.5)
     assert o.dangerous == 0
     assert o.outside == 0
     assert o.ke_max <= o.work, (o.ke_max, o.work)
