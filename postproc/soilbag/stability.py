@@ -251,8 +251,11 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
         folder = out / f"dt_{tag}"
         res = run_deck(deck, folder, np=ranks, variables=base | {"out": folder, "dt": dt}, build=build, check=False,
                        timeout=3600)
-        ke = read_table(folder / "threshold.txt")["E_kin[J]"] if (folder / "threshold.txt").exists() else [math.inf]
-        return res, float(np.max(ke)) if len(ke) else math.inf
+        try:
+            ke = float(np.max(read_table(folder / "threshold.txt")["E_kin[J]"]))
+        except (OSError, ValueError):  # stopped before its first output
+            ke = math.inf
+        return res, ke
 
     res, _ = go(1e-9, "probe")
     est = float(REPORT.findall(res.output)[0][0]) if REPORT.findall(res.output) else math.nan
