@@ -1,6 +1,8 @@
 """Geometry of 2D soilbags: the bag as a closed chain of disks on a stadium
 (two semicircles joined by straight sides, paper Fig. 2-3), soil disks placed
-inside it, written as a LIGGGHTS data file (atom_style granular).
+inside it, written as a LIGGGHTS data file (atom_style granular).  Also the
+rectangular sample of the same soil alone for the biaxial test
+(decks/biaxial, docs/biaxial.md).
 
 Conventions (see docs/soilbag_geometry.md):
 * The bag particles' centres lie on the stadium of width B and height H:
@@ -16,6 +18,10 @@ Conventions (see docs/soilbag_geometry.md):
   radius-expansion method.  They are placed at `start_scale` times their final
   size by random sequential addition without overlap (deterministic per seed);
   the preparation deck grows them to full size inside the bag.
+* Rectangle (`--rectangle`): `count` soil disks (type 1, the only type) with the
+  same distribution and scaling rule, filling a W x H rectangle at the target porosity; by
+  default W and H (aspect H/W) are chosen so that the disks have the bag
+  soil's sizes (the same mean disk area as the bag's soil at its porosity).
 * Every length in metres; per metre of thickness (2D).
 """
 from __future__ import annotations
@@ -85,6 +91,12 @@ class Stadium:
         s -= math.pi * r
         return self.xc - half + s, self.yc - r         # bottom side, back to the start
 
+    def bounds(self, margin: float) -> tuple[float, float, float, float]:
+        """xlo, xhi, ylo, yhi of the centres of disks of radius `margin` inside."""
+        half = 0.5 * self.l0
+        return (self.xc - half - self.r0 + margin, self.xc + half + self.r0 - margin,
+                self.yc - self.r0 + margin, self.yc + self.r0 - margin)
+
     def contains(self, x: np.ndarray, y: np.ndarray, margin: np.ndarray | float = 0.0) -> np.ndarray:
         """True where a disk of radius `margin` at (x, y) lies inside."""
         half = 0.5 * self.l0
@@ -95,6 +107,39 @@ class Stadium:
 
 def default_bag_count(stadium: Stadium, d_bag: float) -> int:
     return max(3, int(round(stadium.perimeter / (PAPER_SPACING_RATIO * d_bag))))
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """The W x H rectangle centred at (xc, yc) that holds a biaxial sample
+    (its edges are the walls' planes)."""
+    width: float
+    height: float
+    xc: float = 0.0
+    yc: float = 0.0
+
+    def __post_init__(self):
+        if not (self.width > 0 and self.height > 0):
+            raise ValueError(f"rectangle needs W > 0, H > 0, got W={self.width}, H={self.height}")
+
+    @property
+    def area(self) -> float:
+        return self.width * self.height
+
+    @property
+    def edges(self) -> tuple[float, float, float, float]:
+        """x_left, x_right, y_bottom, y_top."""
+        return (self.xc - 0.5 * self.width, self.xc + 0.5 * self.width,
+                self.yc - 0.5 * self.height, self.yc + 0.5 * self.height)
+
+    def bounds(self, margin: float) -> tuple[float, float, float, float]:
+        xl, xr, yb, yt = self.edges
+        return xl + margin, xr - margin, yb + margin, yt - margin
+
+    def contains(self, x: np.ndarray, y: np.ndarray, margin: np.ndarray | float = 0.0) -> np.ndarray:
+        xl, xr, yb, yt = self.bounds(0.0)
+        x, y = np.asarray(x), np.asarray(y)
+        return (x - margin >= xl) & (x + margin <= xr) & (y - margin >= yb) & (y + margin <= yt)
 
 
 @dataclass
@@ -131,32 +176,40 @@ class Particles:
         return len(self.x)
 
 
-def soil_diameters(spec: BagSpec, rng: np.random.Generator) -> tuple[np.ndarray, float]:
-    """Final soil diameters and the scale factor applied to the [d_min, d_max] draw."""
-    if not (0 < spec.d_min <= spec.d_max):
-        raise ValueError(f"soil diameters need 0 < d_min <= d_max, got {spec.d_min}, {spec.d_max}")
-    if not (0 < spec.porosity < 1):
-        raise ValueError(f"porosity must be in (0,1), got {spec.porosity}")
-    d = rng.uniform(spec.d_min, spec.d_max, spec.count)
-    inner = spec.stadium().inset(0.5 * spec.d_bag).area
-    solid = (1 - spec.porosity) * inner
+def scaled_diameters(count: int, d_min: float, d_max: float, porosity: float, area: float,
+                     rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """`count` diameters drawn uniformly in [d_min, d_max], all scaled by one
+    factor so that the disks fill `area` at `porosity` (PFC's radius expansion);
+    returns them and the factor."""
+    if not (0 < d_min <= d_max):
+        raise ValueError(f"soil diameters need 0 < d_min <= d_max, got {d_min}, {d_max}")
+    if not (0 < porosity < 1):
+        raise ValueError(f"porosity must be in (0,1), got {porosity}")
+    d = rng.uniform(d_min, d_max, count)
+    solid = (1 - porosity) * area
     scale = math.sqrt(solid / np.sum(math.pi / 4 * d ** 2))
     return d * scale, scale
 
 
-def place_soil(inner: Stadium, d: np.ndarray, rng: np.random.Generator,
+def soil_diameters(spec: BagSpec, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """Final soil diameters of a bag and the scale factor applied to the [d_min, d_max] draw."""
+    inner = spec.stadium().inset(0.5 * spec.d_bag).area
+    return scaled_diameters(spec.count, spec.d_min, spec.d_max, spec.porosity, inner, rng)
+
+
+def place_soil(inner: Stadium | Rectangle, d: np.ndarray, rng: np.random.Generator,
                max_tries: int = 20000) -> tuple[np.ndarray, np.ndarray]:
-    """Random sequential addition without overlap, largest first."""
+    """Random sequential addition without overlap inside `inner`, largest first."""
     order = np.argsort(-d)
     xs = np.empty(len(d))
     ys = np.empty(len(d))
     placed: list[int] = []
-    half = 0.5 * inner.l0
     for k in order:
         r = 0.5 * d[k]
+        xlo, xhi, ylo, yhi = inner.bounds(r)
         for _ in range(max_tries):
-            x = rng.uniform(inner.xc - half - inner.r0 + r, inner.xc + half + inner.r0 - r)
-            y = rng.uniform(inner.yc - inner.r0 + r, inner.yc + inner.r0 - r)
+            x = rng.uniform(xlo, xhi)
+            y = rng.uniform(ylo, yhi)
             if not inner.contains(x, y, r):
                 continue
             if placed:
@@ -210,6 +263,57 @@ def build(specs: list[BagSpec], seed: int, rho_bag: float = 440.0, rho_soil: flo
                      arr["bag_of"].astype(int), chains)
 
 
+@dataclass
+class SampleSpec:
+    """A rectangular sample of the soil alone (the biaxial test): `count` disks,
+    the bag soil's size distribution and scaling rule, in a W x H rectangle with
+    its bottom on y = 0, centred on x = 0."""
+    count: int = 800
+    aspect: float = 2.0               # H / W
+    width: float | None = None        # W; None: the width at which the disks have the bag soil's sizes
+    d_min: float = 0.004
+    d_max: float = 0.016
+    porosity: float = 0.18            # target 2D porosity of the rectangle
+    start_scale: float = 0.5
+    bag: BagSpec = field(default_factory=BagSpec)   # whose soil sizes the default W matches
+
+    def rectangle(self) -> Rectangle:
+        if self.count < 1 or not self.aspect > 0:
+            raise ValueError(f"sample needs count >= 1 and aspect > 0, got {self.count}, {self.aspect}")
+        if self.width is None:
+            # same mean disk area as the bag's soil: (1 - n_bag) S_inner / count_bag per disk
+            bag_inner = self.bag.stadium().inset(0.5 * self.bag.d_bag).area
+            area = self.count * (1 - self.bag.porosity) * bag_inner / self.bag.count / (1 - self.porosity)
+            width = math.sqrt(area / self.aspect)
+        else:
+            width = self.width
+        height = self.aspect * width
+        return Rectangle(width, height, 0.0, 0.5 * height)
+
+
+def rectangle_sample(spec: SampleSpec, seed: int, rho_soil: float = 2650.0) -> tuple[Particles, Rectangle]:
+    """The soil disks of a biaxial sample (IDs 1..count), placed at `start_scale`
+    of their final size without overlap (deterministic per seed).  Atom type 1:
+    LIGGGHTS refuses a granular run whose atom types do not start at 1, so the
+    soil alone cannot keep the bag scenes' type 2 (decks/lib/materials_soil.in
+    gives type 1 the soil's contact)."""
+    rng = np.random.default_rng(seed)
+    rect = spec.rectangle()
+    d_final, _ = scaled_diameters(spec.count, spec.d_min, spec.d_max, spec.porosity, rect.area, rng)
+    d0 = spec.start_scale * d_final
+    x, y = place_soil(rect, d0, rng)
+    n = spec.count
+    return Particles(x, y, d0, d_final, np.full(n, 1), np.full(n, rho_soil), np.full(n, -1)), rect
+
+
+def write_walls(rect: Rectangle, path: Path) -> None:
+    """Deck include with the rectangle's edges, the initial wall planes."""
+    xl, xr, yb, yt = rect.edges
+    path.write_text(f"# wall planes of the sample in {path.with_suffix('.data').name} [m]\n"
+                    f"variable x_left0 equal {xl:.15g}\nvariable x_right0 equal {xr:.15g}\n"
+                    f"variable y_floor0 equal {yb:.15g}\nvariable y_top0 equal {yt:.15g}\n")
+
+
 def write_data(p: Particles, path: Path, box: tuple[float, float, float, float], thickness: float,
                title: str) -> None:
     """LIGGGHTS data file, atom_style granular: id type diameter density x y z.
@@ -226,10 +330,10 @@ def write_data(p: Particles, path: Path, box: tuple[float, float, float, float],
     path.write_text("\n".join(lines) + "\n")
 
 
-def write_growth(p: Particles, path: Path) -> None:
+def write_growth(p: Particles, path: Path, soil_type: int = 2) -> None:
     """Final soil diameters per atom ID for the preparation deck, in the format of
     a LIGGGHTS `variable ... atomfile` (comment, count, then `id value` lines)."""
-    ids = np.nonzero(p.type == 2)[0]
+    ids = np.nonzero(p.type == soil_type)[0]
     rows = "\n".join(f"{i + 1} {p.d_final[i]:.12g}" for i in ids)
     path.write_text(f"# id d_final[m] of the soil disks\n{len(ids)}\n{rows}\n")
 
@@ -242,20 +346,50 @@ def write_chains(p: Particles, path: Path) -> None:
                     f'variable chains index "{spec}"\n')
 
 
+def write_rectangle(spec: SampleSpec, seed: int, out: Path) -> tuple[Particles, Rectangle]:
+    """Writes a biaxial sample: <out> (data), .growth (final diameters), .walls (wall planes)."""
+    p, rect = rectangle_sample(spec, seed)
+    # Room for the sample to widen as it is sheared (side walls move out:
+    # 0.3 W on each side) and for the top plate to back off a little.
+    xl, xr, yb, yt = rect.edges
+    box = (xl - 0.3 * rect.width, xr + 0.3 * rect.width, yb - 0.02 * rect.height, yt + 0.05 * rect.height)
+    write_data(p, out, box, float(p.d_final.max()),
+               f"biaxial sample W={rect.width:.6g} H={rect.height:.6g} count={spec.count} seed={seed}")
+    write_growth(p, out.with_suffix(".growth"), soil_type=1)
+    write_walls(rect, out.with_suffix(".walls"))
+    return p, rect
+
+
 def main(argv: list[str] | None = None) -> int:
-    a = argparse.ArgumentParser(description="Write a 2D soilbag as a LIGGGHTS data file.")
+    a = argparse.ArgumentParser(description="Write a 2D soilbag (or, with --rectangle, a rectangular "
+                                "sample of its soil for the biaxial test) as a LIGGGHTS data file.")
     a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m")
     a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m")
     a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m")
     a.add_argument("--n-bag", type=int, default=None, help="bag particles (default: paper spacing ratio)")
-    a.add_argument("--count", type=int, default=479, help="soil particles per bag")
+    a.add_argument("--count", type=int, default=None, help="soil particles per bag (479) or in the rectangle (800)")
     a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m")
     a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m")
-    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag")
+    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag or rectangle")
     a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching")
     a.add_argument("--seed", type=int, default=1, help="random seed")
     a.add_argument("--out", type=Path, required=True, help="data file to write")
+    r = a.add_argument_group("rectangular sample (biaxial test)")
+    r.add_argument("--rectangle", action="store_true", help="write a rectangular soil sample instead of bags")
+    r.add_argument("--aspect", type=float, default=2.0, help="height / width of the rectangle")
+    r.add_argument("--width", type=float, default=None,
+                   help="rectangle width, m (default: disks of the bag soil's size, from --B --H --d-bag)")
     args = a.parse_args(argv)
+    if args.rectangle:
+        bag = BagSpec(args.B, args.H, args.d_bag)
+        spec = SampleSpec(args.count or 800, args.aspect, args.width, args.d_min, args.d_max, args.porosity,
+                          bag=bag)
+        p, rect = write_rectangle(spec, args.seed, args.out)
+        d = p.d_final
+        print(f"{args.out}: {len(p)} disks in {rect.width:.4f} x {rect.height:.4f} m, "
+              f"diameters {1e3 * d.min():.2f}-{1e3 * d.max():.2f} mm")
+        return 0
+    args.count = args.count or 479
     specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
                      args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
     p = build(specs, args.seed)

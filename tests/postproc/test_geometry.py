@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from soilbag.geometry import BagSpec, Stadium, build, default_bag_count, write_data, write_growth
+from soilbag.geometry import (BagSpec, SampleSpec, Stadium, build, default_bag_count, rectangle_sample, write_data,
+                              write_growth, write_rectangle)
 
 
 def test_stadium_matches_paper_eq8_eq9():
@@ -89,3 +90,44 @@ def test_data_file_and_growth_file(tmp_path):
     assert len(atoms) == len(p) and atoms[0][:4] == ["1", "1", "0.005", "440"]
     g = (tmp_path / "b.growth").read_text().splitlines()
     assert g[1] == "20" and len(g) == 22 and g[2].split()[0] == str(p.chains[0][1] + 1)
+
+
+# --- rectangular sample of the soil alone (biaxial test) -------------------------------
+
+def test_rectangle_sample_inside_without_overlap_at_target_porosity():
+    spec = SampleSpec(count=300, aspect=2.0, porosity=0.2)
+    p, rect = rectangle_sample(spec, seed=4)
+    assert len(p) == 300 and np.all(p.type == 1) and p.chains == []
+    assert rect.height == pytest.approx(2 * rect.width, rel=1e-14)
+    assert rect.edges[2] == 0.0 and rect.edges[0] == pytest.approx(-rect.edges[1])
+    assert np.all(rect.contains(p.x, p.y, 0.5 * p.d))
+    dist = np.hypot(p.x[:, None] - p.x[None, :], p.y[:, None] - p.y[None, :])
+    np.fill_diagonal(dist, np.inf)
+    assert np.all(dist >= 0.5 * (p.d[:, None] + p.d[None, :]))
+    assert 1 - np.sum(math.pi / 4 * p.d_final ** 2) / rect.area == pytest.approx(0.2, rel=1e-12)
+    np.testing.assert_allclose(p.d, 0.5 * p.d_final)
+    assert 3.0 < p.d_final.max() / p.d_final.min() <= 4.0
+
+
+def test_rectangle_default_size_gives_the_bag_soils_disks():
+    """Default W: the mean disk area equals the bag soil's, (1 - n_bag) S_inner / count_bag."""
+    bag = BagSpec()
+    p, rect = rectangle_sample(SampleSpec(count=800, porosity=0.16, bag=bag), seed=1)
+    bag_mean = (1 - bag.porosity) * bag.stadium().inset(0.5 * bag.d_bag).area / bag.count
+    assert np.mean(math.pi / 4 * p.d_final ** 2) == pytest.approx(bag_mean, rel=1e-12)
+    q, _ = rectangle_sample(SampleSpec(count=800, width=0.3), seed=1)
+    assert q.d_final.mean() > p.d_final.mean()             # same count in a larger rectangle
+
+
+def test_rectangle_files(tmp_path):
+    p, rect = write_rectangle(SampleSpec(count=50), 9, tmp_path / "s.data")
+    again, _ = rectangle_sample(SampleSpec(count=50), 9)
+    np.testing.assert_array_equal(p.x, again.x)
+    text = (tmp_path / "s.data").read_text()
+    assert "50 atoms" in text and "1 atom types" in text
+    walls = dict(line.split()[1::2] for line in (tmp_path / "s.walls").read_text().splitlines()[1:])
+    assert [float(walls[k]) for k in ("x_left0", "x_right0", "y_floor0", "y_top0")] == \
+        pytest.approx(list(rect.edges), abs=1e-14)
+    growth = (tmp_path / "s.growth").read_text().splitlines()
+    assert growth[1] == "50" and len(growth) == 52
+    assert float(growth[2].split()[1]) == pytest.approx(p.d_final[0], rel=1e-11)
