@@ -1,7 +1,7 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, clean, help.
+# Other targets: deps, configure, build, bench, biaxial, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks).
 
@@ -17,7 +17,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench clean help
+.PHONY: all run test deps configure build bench biaxial clean help
 
 all: build
 
@@ -44,6 +44,12 @@ run: build
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD)
+
+# The biaxial study of the soil alone: regenerates the calibrated phi_s, c_s
+# (postproc/soilbag/data/soil_strength.json, committed; docs/biaxial.md).
+biaxial: build
+	@"$(py)" -m soilbag.biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
+	  --strength-file postproc/soilbag/data/soil_strength.json
 
 clean:
 	rm -rf $(BUILD) runs
