@@ -220,7 +220,18 @@ def load_strength(path: str | os.PathLike | None = None) -> SoilStrength:
     """phi_s and c_s of the paper's soil from ``data/soil_strength.json`` (written by ``make biaxial``)."""
     path = Path(path) if path is not None else PACKAGE_STRENGTH
     d = json.loads(path.read_text())
-    return SoilStrength(d["phi_s_deg"], d["c_s_Pa"], d["phi_s_se_deg"], d["c_s_se_Pa"], path)
+    return SoilStrength(d["phi_deg"], d["c_Pa"], d["phi_se_deg"], d["c_se_Pa"], path)
+
+
+def provenance_text(strength: dict) -> str:
+    """One line saying where a soil_strength.json came from (for reports)."""
+    p = strength.get("provenance")
+    if not isinstance(p, dict):
+        return str(p or "biaxial tests")
+    stresses = ", ".join(f"{s / 1e3:g}" for s in strength.get("confining_stresses_Pa", []))
+    return (f"Mohr-Coulomb fit of biaxial tests at sigma3 = {stresses} kPa on {p.get('disks')} disks, seed "
+            f"{p.get('seed')}; +- {strength.get('phi_se_deg', float('nan')):.2f} deg, "
+            f"+- {strength.get('c_se_Pa', float('nan')):.0f} Pa; `{p.get('command')}`, {p.get('date')}")
 
 
 # --- figure ---------------------------------------------------------------------
@@ -368,7 +379,7 @@ def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: 
         "deck": str(DECK), "deck_variables": deck_vars or {}, "git_commit": _git_commit(ROOT),
         "run_time_s": round(elapsed, 1)}
     strength = {
-        "phi_s_deg": fit.phi_deg, "phi_s_se_deg": fit.phi_se_deg, "c_s_Pa": fit.c, "c_s_se_Pa": fit.c_se,
+        "phi_deg": fit.phi_deg, "phi_se_deg": fit.phi_se_deg, "c_Pa": fit.c, "c_se_Pa": fit.c_se,
         "r2": fit.r2, "fit": "peak states, t = s sin(phi) + c cos(phi), least squares",
         "confining_stresses_Pa": list(sigma3s),
         "peak": [{"sigma3_Pa": t["peak"].sigma3, "sigma1_Pa": t["peak"].sigma1, "eps_a": t["peak"].eps_a}

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from . import analysis as an
+from .biaxial import provenance_text
 from .metrics import table as cycle_table
 
 
@@ -196,7 +197,7 @@ def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, flo
     if strength is not None:
         lines += ["", "## Predicted strength at the load peaks", "",
                   f"phi_s = {strength['phi_deg']:.2f} deg, c_s = {strength['c_Pa']:.0f} Pa "
-                  f"({strength.get('provenance', 'biaxial tests')}).", "",
+                  f"({provenance_text(strength)}).", "",
                   "| cycle | strain | c_T Eq. 16 [kPa] | c_T Eq. 7 with DEM T [kPa] | sigma_1f [kPa] | applied [kPa] |",
                   "|---|---|---|---|---|---|"]
         for s in an.strength_at_peaks(run, strength["phi_deg"], strength["c_Pa"]):

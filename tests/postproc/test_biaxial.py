@@ -145,11 +145,14 @@ def test_committed_soil_strength_is_its_own_fit():
     s1 = np.array([p["sigma1_Pa"] for p in d["peak"]])
     s3 = np.array([p["sigma3_Pa"] for p in d["peak"]])
     fit = biaxial.mohr_coulomb_fit(0.5 * (s1 + s3), 0.5 * (s1 - s3))
-    assert fit.phi_deg == pytest.approx(d["phi_s_deg"], abs=1e-9)
-    assert fit.c == pytest.approx(d["c_s_Pa"], abs=1e-6)
+    assert fit.phi_deg == pytest.approx(d["phi_deg"], abs=1e-9)
+    assert fit.c == pytest.approx(d["c_Pa"], abs=1e-6)
+    assert (fit.phi_se_deg, fit.c_se) == (pytest.approx(d["phi_se_deg"]), pytest.approx(d["c_se_Pa"]))
     assert len(d["confining_stresses_Pa"]) >= 3
     for key in ("command", "date", "machine", "seed", "disks"):
         assert key in d["provenance"]
     got = biaxial.load_strength()
-    assert (got.phi_deg, got.c) == (d["phi_s_deg"], d["c_s_Pa"])
-    assert got.phi == pytest.approx(math.radians(d["phi_s_deg"]))
+    assert (got.phi_deg, got.c) == (d["phi_deg"], d["c_Pa"])
+    assert got.phi == pytest.approx(math.radians(d["phi_deg"]))
+    text = biaxial.provenance_text(d)
+    assert d["provenance"]["command"] in text and "seed" in text

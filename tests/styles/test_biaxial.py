@@ -126,8 +126,8 @@ def test_study_pipeline(tmp_path):
     s3 = np.array([p["sigma3_Pa"] for p in d["peak"]])
     np.testing.assert_allclose(s3, [20e3, 40e3, 60e3], rtol=0.01)
     fit = biaxial.mohr_coulomb_fit(0.5 * (s1 + s3), 0.5 * (s1 - s3))
-    assert fit.phi_deg == pytest.approx(d["phi_s_deg"], abs=1e-9)
-    print(f"reduced study: phi {d['phi_s_deg']:.1f} +- {d['phi_s_se_deg']:.1f} deg, c {d['c_s_Pa']:.0f} Pa, "
+    assert fit.phi_deg == pytest.approx(d["phi_deg"], abs=1e-9)
+    print(f"reduced study: phi {d['phi_deg']:.1f} +- {d['phi_se_deg']:.1f} deg, c {d['c_Pa']:.0f} Pa, "
           f"R^2 {d['r2']:.3f}, {d['provenance']['run_time_s']} s")
-    assert 5 < d["phi_s_deg"] < 40
+    assert 5 < d["phi_deg"] < 40
     assert d["provenance"]["disks"] == 120 and d["provenance"]["ranks"] == 1
