@@ -1,7 +1,7 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, stability, clean, help.
+# Other targets: deps, configure, build, bench, stability, biaxial, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
@@ -21,7 +21,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench stability clean help
+.PHONY: all run test deps configure build bench stability biaxial clean help
 
 all: build
 
@@ -52,6 +52,12 @@ bench: build
 # the stiff and extreme cases (docs/stability.md); SIZE=full for the paper's sample
 stability: build
 	@"$(py)" -m soilbag.stability --size $(SIZE) --np $(NP) --build $(BUILD) --out runs/stability
+
+# The biaxial study of the soil alone: regenerates the calibrated phi_s, c_s
+# (postproc/soilbag/data/soil_strength.json, committed; docs/biaxial.md).
+biaxial: build
+	@"$(py)" -m soilbag.biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
+	  --strength-file postproc/soilbag/data/soil_strength.json
 
 clean:
 	rm -rf $(BUILD) runs
