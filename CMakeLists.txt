@@ -81,6 +81,13 @@ target_compile_definitions(liggghts-soilbag PRIVATE SOILBAG_VERSION="${PROJECT_V
 target_compile_options(liggghts-soilbag PRIVATE ${SOILBAG_WARNINGS})
 set_target_properties(liggghts-soilbag PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# --- tools -----------------------------------------------------------------------
+# soilbag-critical-timestep: the shared time-step estimate for a scene file (the accuracy study)
+add_executable(soilbag-critical-timestep ${CMAKE_SOURCE_DIR}/src_fix/tools/critical_timestep.cpp)
+target_link_libraries(soilbag-critical-timestep PRIVATE soilbag_core)
+target_compile_options(soilbag-critical-timestep PRIVATE ${SOILBAG_WARNINGS})
+set_target_properties(soilbag-critical-timestep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
 # --- tests -----------------------------------------------------------------------
 if(SOILBAG_BUILD_TESTS)
   enable_testing()
