@@ -50,14 +50,17 @@ def _fail(result, what: str) -> None:
     raise SystemExit(f"{what} failed (exit {result.returncode}):\n{msg}")
 
 
-def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict) -> Prepared:
+def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict,
+            geometry_args: list[str] = ()) -> Prepared:
+    """Generates (soilbag.geometry with `geometry_args`) and prepares samples from
+    `seed` on until one passes the fabric criterion (at most `tries`)."""
     rejected = []
     start = time.monotonic()
     for attempt in range(tries):
         s = seed + attempt
         folder = out / f"prep_seed{s}"
         folder.mkdir(parents=True, exist_ok=True)
-        subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), "--seed", str(s)],
+        subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), "--seed", str(s), *geometry_args],
                        check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")})
         first = []
 
