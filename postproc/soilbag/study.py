@@ -1,0 +1,362 @@
+"""Error against run time of the paper's cyclic test (issue 7): the sweep and its runs.
+
+    python3 -m soilbag.study run      # prepares the samples, runs the sweep (resumable)
+    python3 -m soilbag.study report   # docs/accuracy.md, docs/accuracy_pareto.png,
+                                      # postproc/soilbag/data/accuracy.json
+    make study                        # both
+
+Every run is decks/soilbag_cyclic (3 cycles, smooth plates, energy outputs on)
+at one MPI rank, two runs at a time at most (the machine is shared); each run
+folder gets run.json with its settings, steps, wall and CPU time.  The analysis
+is in soilbag.accuracy (errors, noise floor, Pareto front, indicators, energy
+balance); the page in soilbag.accuracy_report.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .readers import read_dump
+from .runner import ROOT, command
+
+DECKS = ROOT / "decks"
+OUT = ROOT / "runs" / "study"
+TOOL = "soilbag-critical-timestep"
+
+# The settings the sweep varies, at the deck defaults of decks/soilbag_cyclic
+# before the study (dt 2e-6 s, rate 2.4e4 N/s per m, local damping 0.3, servo gain 0.5).
+BASE = {"dt": 2e-6, "rate": 2.4e4, "alpha": 0.3, "servo_alpha": 0.5}
+# the run outputs every ~4 ms of simulated time whatever the time step (the
+# deck's default interval at its default step); `every` must divide 10000
+OUTPUT_INTERVAL = 4e-3
+EVERY_CHOICES = (1000, 1250, 2000, 2500, 5000, 10000)
+
+
+def every_for(dt: float) -> int:
+    return min(EVERY_CHOICES, key=lambda e: abs(math.log(e * dt / OUTPUT_INTERVAL)))
+
+
+# --- the deck's parameters (one source of truth: decks/lib) -------------------------------
+
+def deck_variables(*files: Path) -> dict[str, float]:
+    """`variable NAME index VALUE` lines with a numeric VALUE of deck include files."""
+    out = {}
+    for f in files:
+        for line in Path(f).read_text().splitlines():
+            m = re.match(r"\s*variable\s+(\w+)\s+index\s+(\S+)", line)
+            if m:
+                try:
+                    out[m.group(1)] = float(m.group(2))
+                except ValueError:
+                    pass
+    return out
+
+
+def materials() -> dict[str, float]:
+    return deck_variables(DECKS / "lib" / "materials_paper.in", DECKS / "lib" / "plates_paper.in")
+
+
+# --- critical time step of a sample (src_fix/core/timestep.h through the tool) ----------
+
+def scene_records(ids, types, radius, x, y, y_floor: float, y_top: float, bag_ids: list[int],
+                  mat: dict[str, float], reach: float = 1e-5) -> str:
+    """The scene of a 2D sample for soilbag-critical-timestep: disks (bag type 1,
+    soil type 2) with the paper's masses, every pair within `reach` of touching
+    (the dump's coordinates have 6 digits, so contacts are found with a
+    tolerance, which also counts contacts about to form), the bonds of the closed
+    bag chain `bag_ids` (in chain order), the plates' contacts."""
+    ids, types = np.asarray(ids, int), np.asarray(types, int)
+    r, x, y = (np.asarray(a, float) for a in (radius, x, y))
+    rho = np.where(types == 1, mat["rho_bag"], mat["rho_soil"])
+    m = math.pi * r * r * rho
+    inertia = 0.5 * m * r * r
+    kn = {(1, 1): mat["kn_bb"], (1, 2): mat["kn_bs"], (2, 2): mat["kn_ss"]}
+    kt = {(1, 1): 0.0, (1, 2): 0.0, (2, 2): mat["kt_ss"]}
+    meff_rep = 0.5 * math.pi * 0.25 * mat["d_rep"] ** 2 * mat["rho_soil"]
+    gn_ss = 2 * mat["beta_ss"] * math.sqrt(mat["kn_ss"] / meff_rep)   # as materials_paper.in
+    lines = [f"particle {i} {mi:.17g} {ii:.17g}" for i, mi, ii in zip(ids, m, inertia)]
+    dx = x[:, None] - x[None, :]
+    dy = y[:, None] - y[None, :]
+    dist = np.hypot(dx, dy)
+    gap = dist - (r[:, None] + r[None, :])
+    for a, b in zip(*np.nonzero(np.triu(gap < reach, 1))):
+        key = tuple(sorted((types[a], types[b])))
+        delta = max(-gap[a, b], 0.0)
+        meff = m[a] * m[b] / (m[a] + m[b])
+        beta = (meff * gn_ss / (2 * math.sqrt(mat["kn_ss"] * meff))) if key == (2, 2) else 0.0
+        lines.append(f"contact {ids[a]} {ids[b]} {kn[key]:.9g} {kt[key]:.9g} {beta:.9g} "
+                     f"{r[a] - 0.5 * delta:.9g} {r[b] - 0.5 * delta:.9g}")
+    index = {int(i): k for k, i in enumerate(ids)}
+    kbar_n_a = mat["pb_kn"] * 2 * 0.5 * 0.005   # pb_kn * 2 Rbar * 1 m, Rbar = d_bag/2
+    kbar_s_a = mat["pb_ks"] * 2 * 0.5 * 0.005
+    kbar_i = mat["pb_kn"] * 2.0 / 3.0 * (0.5 * 0.005) ** 3
+    for a, b in zip(bag_ids, bag_ids[1:] + bag_ids[:1]):
+        ia, ib = index[a], index[b]
+        half = 0.5 * dist[ia, ib]
+        lines.append(f"bond {a} {b} {kbar_n_a:.9g} {kbar_s_a:.9g} {kbar_i:.9g} {half:.9g} {half:.9g}")
+    for k in range(len(ids)):
+        for plane in (y_floor, y_top):
+            d = abs(y[k] - plane)
+            if d - r[k] < reach:
+                knw = mat["kn_bw"] if types[k] == 1 else mat["kn_sw"]
+                ktw = mat["kt_bw"] if types[k] == 1 else mat["kt_sw"]
+                lines.append(f"wall {ids[k]} {knw:.9g} {ktw:.9g} 0 {min(d, r[k]):.9g}")
+    return "\n".join(lines) + "\n"
+
+
+def critical_timestep(records: str, build: Path) -> tuple[float, str]:
+    """(dt_crit, what sets it) from the shared estimate."""
+    res = subprocess.run([str(build / TOOL)], input=records, capture_output=True, text=True, check=True)
+    words = res.stdout.split(maxsplit=2)
+    return float(words[1]), words[2].strip()
+
+
+def sample_timestep(atoms_dump: Path, build: Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
+                    y_top: float | None = None) -> tuple[float, str]:
+    """Critical time step of a sample from a dump with id type radius x y (the
+    preparation's prep_atoms.dump or a snapshot); plates at the prepared sample's
+    positions unless `y_top` gives the top plate's."""
+    f = read_dump(atoms_dump)[-1].sorted_by("id")
+    mat = materials()
+    y_floor = -0.5 * H - 0.5 * d_bag
+    top = 0.5 * H + 0.5 * d_bag if y_top is None else y_top
+    bag = [int(i) for i, t in zip(f["id"], f["type"]) if t == 1]
+    return critical_timestep(scene_records(f["id"], f["type"], f["radius"], f["x"], f["y"], y_floor, top,
+                                           bag, mat), build)
+
+
+# --- the sweep ---------------------------------------------------------------------------
+
+@dataclass
+class Spec:
+    """One run of the study: deck variables on top of BASE, ranks, sample."""
+    name: str
+    group: str                      # the knob it varies: reference, noise, dt, rate, alpha, servo, count
+    settings: dict                  # dt, rate, alpha, servo_alpha (complete)
+    np: int = 1
+    sample: str = "count479_seed1"  # key into the prepared samples
+    perturb: float = 0.0            # relative change of dt that makes a round-off twin
+
+    def variables(self) -> dict:
+        s = self.settings
+        dt = s["dt"] * (1 + self.perturb)
+        return {"dt": repr(dt), "rate": s["rate"], "alpha": s["alpha"], "servo_alpha": s["servo_alpha"],
+                "every": every_for(s["dt"]), "cycles": 3, "energy": 1, "snapshots": 0,
+                "max_blocks": 20000}
+
+
+def settings(**kw) -> dict:
+    return {**BASE, **kw}
+
+
+def plan(dt_crit: float, quick: bool = False) -> list[Spec]:
+    """The sweep: one knob at a time around BASE, the reference and its checks,
+    a round-off ensemble at BASE (noise floor).  Time steps as fractions of the
+    sample's critical one (3 significant digits)."""
+    def frac(f: float) -> float:
+        return float(f"{f * dt_crit:.3g}")
+    if quick:
+        q = settings(rate=9.6e4)
+        return [Spec("quick_a", "noise", q), Spec("quick_b", "noise", q, perturb=1e-9)]
+    # reference: a fine step (0.2 of the critical) and half the rate; its round-off
+    # twin; the runs that show it converged are in the sweep: dt_0.2 (twice its
+    # rate at its step) and rate_12000 (its rate at BASE's step, 1.76 times its own)
+    ref = settings(dt=frac(0.2), rate=BASE["rate"] / 2)
+    specs = [Spec("ref", "reference", ref), Spec("ref_twin", "reference", ref, perturb=1e-9)]
+    # noise floor: round-off twins of BASE (1 and 2 ranks, dt changed by 1e-9, 2e-9)
+    specs += [Spec("base", "noise", settings()), Spec("base_np2", "noise", settings(), np=2)]
+    specs += [Spec(f"base_p{k}", "noise", settings(), perturb=k * 1e-9) for k in (1, 2)]
+    # time step as a fraction of the critical one (BASE: 0.35)
+    specs += [Spec(f"dt_{f:g}", "dt", settings(dt=frac(f))) for f in (0.2, 0.6, 0.8)]
+    # loading rate (BASE 2.4e4 N/s per m: one loading ramp in about 1 s)
+    specs += [Spec(f"rate_{r:g}", "rate", settings(rate=r)) for r in (9.6e4, 4.8e4, 1.2e4)]
+    # local damping (BASE 0.3, the paper's) and servo gain (BASE 0.5)
+    specs += [Spec(f"alpha_{a:g}", "alpha", settings(alpha=a)) for a in (0.1, 0.7)]
+    specs += [Spec(f"servo_{g:g}", "servo", settings(servo_alpha=g)) for g in (0.2, 1.0)]
+    return specs
+
+
+def resolution_plan(samples: dict[str, dict]) -> list[Spec]:
+    """BASE on every prepared sample of the resolution set, the time step at the
+    same fraction of each sample's critical one as BASE on the main sample."""
+    main = samples["count479_seed1"]
+    frac = BASE["dt"] / main["dt_crit"]
+    out = []
+    for key, s in samples.items():
+        if key == "count479_seed1":
+            continue
+        out.append(Spec(f"res_{key}", "count", settings(dt=float(f"{frac * s['dt_crit']:.3g}")), sample=key))
+    return out
+
+
+# --- preparing the samples ----------------------------------------------------------------
+
+RESOLUTION = [(479, 1), (479, 11), (479, 21), (240, 1), (240, 11), (958, 1), (958, 11)]
+
+
+def prepare_samples(build: Path, resolution: bool, log) -> dict[str, dict]:
+    """Prepared samples (soilbag.paper.prepare: generation, preparation at one
+    rank, the paper's fabric acceptance), each with its critical time step;
+    cached in runs/study/samples.json."""
+    from . import paper
+    cache = OUT / "samples.json"
+    samples = json.loads(cache.read_text()) if cache.exists() else {}
+    wanted = RESOLUTION if resolution else RESOLUTION[:1]
+    for count, seed in wanted:
+        key = f"count{count}_seed{seed}"
+        if key in samples and (Path(samples[key]["folder"]) / "soil_packed.restart").exists():
+            continue
+        log(f"preparing sample {key}")
+        p = paper.prepare(OUT / "samples" / key, seed, 1, str(build), 5, {}, geometry_args=["--count", str(count)])
+        dt, what = sample_timestep(p.folder / "prep_atoms.dump", build)
+        samples[key] = {"folder": str(p.folder), "count": count, "seed": p.seed, "first_seed": seed,
+                        "anisotropy": p.summary.anisotropy, "rejected": p.rejected, "dt_crit": dt,
+                        "dt_crit_set_by": what, "d_min": p.summary.d_min, "d_max": p.summary.d_max}
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        cache.write_text(json.dumps(samples, indent=1))
+    return samples
+
+
+# --- running ------------------------------------------------------------------------------
+
+RUNNING: set[int] = set()   # process groups of the runs in progress
+
+
+def stop_running(*_):
+    """Stops the runs in progress (their process groups) and exits."""
+    for pid in list(RUNNING):
+        try:
+            os.killpg(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    os._exit(1)
+
+
+def run_one(spec: Spec, sample: dict, build: Path, log) -> dict:
+    """Runs one spec (skipped when its run.json says it finished); returns run.json."""
+    folder = OUT / "runs" / spec.name
+    record_path = folder / "run.json"
+    if record_path.exists():
+        rec = json.loads(record_path.read_text())
+        if rec.get("returncode") == 0 and rec.get("spec", {}).get("settings") == spec.settings:
+            return rec
+    folder.mkdir(parents=True, exist_ok=True)
+    prep = Path(sample["folder"])
+    variables = {"libdir": DECKS / "lib", "out": folder, "restart": prep / "soil_packed.restart",
+                 "chainfile": prep / "bag.chains", **spec.variables()}
+    cmd = command(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", spec.np, variables, build)
+    log(f"start {spec.name} ({spec.group}): {spec.variables()}")
+    start = time.monotonic()
+    with open(folder / "screen.txt", "w") as screen:
+        proc = subprocess.Popen(cmd, cwd=folder, stdout=screen, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)
+        RUNNING.add(proc.pid)
+        # wait4: the CPU time of the whole process tree (mpirun waits for its ranks)
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        finally:
+            RUNNING.discard(proc.pid)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+    wall = time.monotonic() - start
+    steps = 0
+    table = folder / "cyclic.txt"
+    if table.exists():
+        rows = [l.split() for l in table.read_text().splitlines() if l and not l.startswith("#")]
+        if len(rows) > 1:
+            steps = int(float(rows[-1][1])) - int(float(rows[0][1]))
+    rec = {"spec": asdict(spec), "variables": {k: str(v) for k, v in variables.items()}, "command": cmd and
+           " ".join(str(c) for c in cmd), "returncode": proc.returncode, "wall_s": wall,
+           "cpu_s": usage.ru_utime + usage.ru_stime, "steps": steps, "finished": time.strftime("%Y-%m-%d %H:%M:%S"),
+           "machine": f"{platform.node()}, {os.cpu_count()} cores", "load_avg_end": os.getloadavg()}
+    record_path.write_text(json.dumps(rec, indent=1))
+    log(f"done  {spec.name}: exit {proc.returncode}, {steps} steps, wall {wall:.0f} s, CPU {rec['cpu_s']:.0f} s")
+    return rec
+
+
+def run_all(specs: list[Spec], samples: dict, build: Path, jobs: int, log) -> None:
+    """Runs the specs, `jobs` at a time, longest first (a 2-rank run takes two slots)."""
+    pending = sorted(specs, key=lambda s: -cost_estimate(s))
+    lock = threading.Lock()
+    free = [jobs]
+    cond = threading.Condition(lock)
+    threads = []
+
+    def work(spec: Spec):
+        try:
+            run_one(spec, samples[spec.sample], build, log)
+        finally:
+            with cond:
+                free[0] += min(spec.np, jobs)
+                cond.notify_all()
+
+    for spec in pending:
+        need = min(spec.np, jobs)
+        with cond:
+            while free[0] < need:
+                cond.wait()
+            free[0] -= need
+        t = threading.Thread(target=work, args=(spec,))
+        t.start()
+        threads.append(t)
+    for t in threads:
+        t.join()
+
+
+def cost_estimate(spec: Spec) -> float:
+    """Steps of a spec's load program (3 cycles of 2 ramps of (F_max - F_min)/rate), for ordering."""
+    s = spec.settings
+    return (6 * (24000 - 800) / s["rate"] + 0.2) / s["dt"] * spec.np
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("what", choices=["run", "report", "all"])
+    p.add_argument("--build", default=str(ROOT / "build"))
+    p.add_argument("--jobs", type=int, default=2, help="runs at a time (default 2: the machine's cores)")
+    p.add_argument("--quick", action="store_true", help="two short runs only (checks the machinery)")
+    p.add_argument("--no-resolution", action="store_true", help="skip the particle-count runs")
+    p.add_argument("--only", nargs="*", default=None, help="run only these spec names")
+    a = p.parse_args(argv)
+    build = Path(a.build).resolve()
+    OUT.mkdir(parents=True, exist_ok=True)
+    logfile = open(OUT / "study.log", "a")
+
+    def log(msg: str):
+        line = f"{time.strftime('%H:%M:%S')} {msg}"
+        print(line, flush=True)
+        logfile.write(line + "\n")
+        logfile.flush()
+
+    if a.what in ("run", "all"):
+        signal.signal(signal.SIGTERM, stop_running)
+        signal.signal(signal.SIGINT, stop_running)
+        samples = prepare_samples(build, not (a.quick or a.no_resolution), log)
+        specs = plan(samples["count479_seed1"]["dt_crit"], a.quick)
+        if not (a.quick or a.no_resolution):
+            specs += resolution_plan(samples)
+        if a.only:
+            specs = [s for s in specs if s.name in a.only]
+        (OUT / "plan.json").write_text(json.dumps([asdict(s) for s in specs], indent=1))
+        run_all(specs, samples, build, a.jobs, log)
+    if a.what in ("report", "all"):
+        from .accuracy_report import write
+        for path in write(OUT, build):
+            log(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
