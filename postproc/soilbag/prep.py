@@ -3,6 +3,7 @@ coordination number, fabric anisotropy of the soil contacts, force ratio,
 soil pressure, and that every soil disk is inside the bag."""
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,27 +61,41 @@ def leaked(x, y, bag_x, bag_y) -> np.ndarray:
 
 
 def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
-              xc: float = 0.0, yc: float = 0.0) -> PrepSummary:
-    """Checks of a single-bag sample (the bag: the type-1 atoms in ID order)."""
+              xc: float = 0.0, yc: float = 0.0, nbags: int | None = None) -> PrepSummary:
+    """Checks of a sample of one bag or a stack of `nbags` touching bags (centres
+    at yc + k (H + d_bag), as soilbag.geometry stacks them; read from the
+    folder's bag.chains when not given).  The bag particles are the type-1 atoms
+    in ID order, bag by bag with equal counts; a soil disk is inside when its
+    centre is inside the polygon of some bag's particle centres."""
     folder = Path(folder)
+    if nbags is None:
+        nbags = 1
+        chains = folder / "bag.chains"
+        if chains.exists():
+            m = re.search(r"variable\s+nbags\s+index\s+(\d+)", chains.read_text())
+            nbags = int(m.group(1)) if m else 1
     atoms = read_dump(folder / "prep_atoms.dump")[-1]
     contacts = read_dump(folder / "prep_contacts.dump")[-1]
     state = np.loadtxt(folder / "prep_state.txt", ndmin=1)
     soil = atoms["type"] == 2
-    inner = Stadium(B, H, xc, yc).inset(0.5 * d_bag)
+    inners = [Stadium(B, H, xc, yc + k * (H + d_bag)).inset(0.5 * d_bag) for k in range(nbags)]
     r = atoms["radius"][soil]
-    porosity = 1 - np.sum(np.pi * r ** 2) / inner.area
+    porosity = 1 - np.sum(np.pi * r ** 2) / sum(i.area for i in inners)
     x1, y1, x2, y2 = (contacts[f"c_pgl[{k}]"] for k in (1, 2, 4, 5))
     F = fabric_tensor(x1, y1, x2, y2)
     aniso = (F[0, 0] - F[1, 1]) / (0.5 * (F[0, 0] + F[1, 1]))
-    # interior: contact midpoints more than one largest diameter inside the bag's inner boundary
-    core = inner.inset(2 * r.max()).contains(0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.0) if inner.height > 4 * r.max() \
-        else np.zeros(len(x1), bool)
+    # interior: contact midpoints more than one largest diameter inside a bag's inner boundary
+    core = np.zeros(len(x1), bool)
+    for inner in inners:
+        if inner.height > 4 * r.max():
+            core |= inner.inset(2 * r.max()).contains(0.5 * (x1 + x2), 0.5 * (y1 + y2), 0.0)
     Fi = fabric_tensor(x1[core], y1[core], x2[core], y2[core]) if core.sum() > 10 else np.full((2, 2), np.nan)
     aniso_i = (Fi[0, 0] - Fi[1, 1]) / (0.5 * (Fi[0, 0] + Fi[1, 1]))
     order = np.argsort(atoms["id"])
     bag = order[atoms["type"][order] == 1]
-    out = leaked(atoms["x"][soil], atoms["y"][soil], atoms["x"][bag], atoms["y"][bag])
+    inside = np.zeros(int(soil.sum()), bool)
+    for part in np.array_split(bag, nbags):
+        inside |= ~leaked(atoms["x"][soil], atoms["y"][soil], atoms["x"][part], atoms["y"][part])
     return PrepSummary(porosity, 2 * len(contacts["c_pgl[1]"]) / soil.sum(), F, aniso, float(state[0]),
-                       float(state[1]), float(state[2]), int(state[3]), int(np.sum(out)),
+                       float(state[1]), float(state[2]), int(state[3]), int(np.sum(~inside)),
                        2 * r.min(), 2 * r.max(), int(soil.sum()), int((atoms["type"] == 1).sum()), float(aniso_i))
