@@ -1,7 +1,7 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, stability, biaxial, clean, help.
+# Other targets: deps, configure, build, bench, stability, biaxial, study, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
@@ -21,7 +21,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench stability biaxial clean help
+.PHONY: all run test deps configure build bench stability biaxial study clean help
 
 all: build
 
@@ -58,6 +58,13 @@ stability: build
 biaxial: build
 	@"$(py)" -m soilbag.biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
 	  --strength-file postproc/soilbag/data/soil_strength.json
+
+# Error against run time of the cyclic test (docs/accuracy.md): the sweep (resumable,
+# about an hour on 2 cores) and its page, docs/accuracy_pareto.png and
+# postproc/soilbag/data/accuracy.json (committed; the main job's report quotes it)
+study: build
+	@"$(py)" -m soilbag.study run --no-resolution --build $(BUILD)
+	@"$(py)" -m soilbag.study report --build $(BUILD)
 
 clean:
 	rm -rf $(BUILD) runs

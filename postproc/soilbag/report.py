@@ -2,6 +2,8 @@
 formulas, each qualitative finding of the paper tested with numbers, figures."""
 from __future__ import annotations
 
+import json
+
 import time
 from pathlib import Path
 
@@ -137,6 +139,53 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
     return out
 
 
+ACCURACY_FILE = Path(__file__).resolve().parent / "data" / "accuracy.json"
+
+
+def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
+    """What the accuracy study (docs/accuracy.md) measured for this run's
+    numerical settings: the study's run with the same time-step fraction, rate,
+    damping and servo gain, its errors against the converged reference."""
+    lines = ["## Accuracy of these settings", ""]
+    if not path.exists():
+        return lines + ["Not known: no accuracy study (postproc/soilbag/data/accuracy.json, made by `make study`).", ""]
+    study = json.loads(path.read_text())
+    want = {"fraction": float(variables.get("dt_fraction", 0.5)), "rate": float(variables.get("rate", 2.4e4)),
+            "alpha": float(variables.get("alpha", 0.3)), "servo_alpha": float(variables.get("servo_alpha", 0.5))}
+    if float(variables.get("dt", 0)) > 0:
+        want["fraction"] = float(variables["dt"]) / study["dt_crit"]
+
+    def matches(r):
+        st = r["settings"]
+        return (abs(r["fraction"] / want["fraction"] - 1) < 0.03 and abs(st["rate"] / want["rate"] - 1) < 1e-6
+                and abs(st["alpha"] - want["alpha"]) < 1e-9 and abs(st["servo_alpha"] - want["servo_alpha"]) < 1e-9)
+    found = sorted(((n, r) for n, r in study["runs"].items() if matches(r)), key=lambda x: (x[1]["np"], x[0]))
+    if not found:
+        return lines + [f"The study has no run at these settings (time step {want['fraction']:.2f} of the critical "
+                        f"one, rate {want['rate']:g} N/s per m, damping {want['alpha']:g}, servo gain "
+                        f"{want['servo_alpha']:g}); see docs/accuracy.md for the settings it measured.", ""]
+    name, r = found[0]
+    e = r["errors_by_kind"]
+    labels = {"eps_peak": "peak strain", "eps_res": "residual strain", "T_peak": "tension at the peaks",
+              "W": "work per cycle", "dyy": "Eq. 4 difference yy (points)", "dxx": "Eq. 4 difference xx (points)"}
+    noise = study.get("noise_floor", {})
+    ref = study["reference"]["settings"]
+    lines += [f"These numerical settings (time step {want['fraction']:.2f} of the critical one, rate {want['rate']:g} "
+              f"N/s per m, damping {want['alpha']:g}, servo gain {want['servo_alpha']:g}) are the accuracy study's run "
+              f"`{name}` (docs/accuracy.md). Its largest error against the converged reference (time step "
+              f"{ref['dt'] / study['dt_crit']:.2f} of the critical one, rate {ref['rate']:g}) over the three cycles, "
+              f"by output (in brackets the round-off noise floor between twin runs):", "",
+              "| output | error [%] | noise floor [%] |", "|---|---|---|"]
+    for k, lab in labels.items():
+        if k in e:
+            lines.append(f"| {lab} | {100 * e[k]:.2f} | {100 * noise.get(k, float('nan')):.2f} |")
+    lines += ["", f"Largest: {100 * r['max_error']:.2f} % (goal {100 * study['goal']:.0f} %)"
+              + (f"; the study recommends `{study['recommended']}`." if study.get("recommended") else ".")
+              + " The study ran its own sample of the same generator (prepared at 1 rank), so these are the errors of the "
+              "settings, not of this run's numbers.", ""]
+    return lines
+
+
 def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, float], figs: dict[str, Path],
                  strength: dict | None, np_ranks: int, wall_total: float, machine: str, variables: dict) -> Path:
     run = runs["smooth"]
@@ -203,6 +252,7 @@ def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, flo
         for s in an.strength_at_peaks(run, strength["phi_deg"], strength["c_Pa"]):
             lines.append(f"| {s.cycle} | {s.strain:.4f} | {s.c_T / 1e3:.2f} | {s.c_T_dem / 1e3:.2f} "
                          f"| {s.sigma1f / 1e3:.1f} | {s.sigma_applied / 1e3:.1f} |")
+    lines += [""] + accuracy_section(variables)
     lines += ["", "## The paper's findings, tested", ""] + findings(runs, strength) + ["", "## Figures", ""]
     captions = {"fig5_force_chains": "Fig. 5: contact forces and bag tension, cycle 1",
                 "fig6_displacements": "Fig. 6: displacement of the soil since the start of loading",

@@ -36,9 +36,12 @@ DECKS = ROOT / "decks"
 OUT = ROOT / "runs" / "study"
 TOOL = "soilbag-critical-timestep"
 
-# The settings the sweep varies, at the deck defaults of decks/soilbag_cyclic
-# before the study (dt 2e-6 s, rate 2.4e4 N/s per m, local damping 0.3, servo gain 0.5).
+# The settings the sweep varies, at the defaults of decks/soilbag_cyclic: the time
+# step half the critical one (dt_fraction 0.5; BASE["dt"] is replaced by that
+# fraction of the sample's critical step), rate 2.4e4 N/s per m, local damping 0.3,
+# servo gain 0.5.
 BASE = {"dt": 2e-6, "rate": 2.4e4, "alpha": 0.3, "servo_alpha": 0.5}
+BASE_FRACTION = 0.5
 # the run outputs every ~4 ms of simulated time whatever the time step (the
 # deck's default interval at its default step); `every` must divide 10000
 OUTPUT_INTERVAL = 4e-3
@@ -163,37 +166,37 @@ def settings(**kw) -> dict:
 
 
 def plan(dt_crit: float, quick: bool = False) -> list[Spec]:
-    """The sweep: one knob at a time around BASE, the reference and its checks,
-    a round-off ensemble at BASE (noise floor).  Time steps as fractions of the
-    sample's critical one (3 significant digits)."""
+    """The sweep: one knob at a time around BASE (the cyclic deck's defaults), the
+    reference, a round-off ensemble at BASE (noise floor).  Time steps as
+    fractions of the sample's critical one (3 significant digits)."""
     def frac(f: float) -> float:
         return float(f"{f * dt_crit:.3g}")
+    base = settings(dt=frac(BASE_FRACTION))
     if quick:
-        q = settings(rate=9.6e4)
+        q = {**base, "rate": 9.6e4}
         return [Spec("quick_a", "noise", q), Spec("quick_b", "noise", q, perturb=1e-9)]
-    # reference: a fine step (0.2 of the critical) and half the rate; its round-off
-    # twin; the runs that show it converged are in the sweep: dt_0.2 (twice its
-    # rate at its step) and rate_12000 (its rate at BASE's step, 1.76 times its own)
-    ref = settings(dt=frac(0.2), rate=BASE["rate"] / 2)
-    specs = [Spec("ref", "reference", ref), Spec("ref_twin", "reference", ref, perturb=1e-9)]
-    # noise floor: round-off twins of BASE (1 and 2 ranks, dt changed by 1e-9, 2e-9)
-    specs += [Spec("base", "noise", settings()), Spec("base_np2", "noise", settings(), np=2)]
-    specs += [Spec(f"base_p{k}", "noise", settings(), perturb=k * 1e-9) for k in (1, 2)]
-    # time step as a fraction of the critical one (BASE: 0.35)
-    specs += [Spec(f"dt_{f:g}", "dt", settings(dt=frac(f))) for f in (0.2, 0.6, 0.8)]
+    # reference: a fine step (0.25 of the critical) and half the rate; the runs that
+    # show it converged are in the sweep: dt_0.25 (its step at twice its rate) and
+    # rate_12000 (its rate at BASE's step, twice its own)
+    ref = {**base, "dt": frac(0.25), "rate": BASE["rate"] / 2}
+    specs = [Spec("ref", "reference", ref)]
+    # noise floor: round-off twins of BASE (2 ranks; dt changed by 1e-9)
+    specs += [Spec("base", "noise", base), Spec("base_np2", "noise", base, np=2),
+              Spec("base_p1", "noise", base, perturb=1e-9)]
+    # time step as a fraction of the critical one (BASE: 0.5)
+    specs += [Spec(f"dt_{f:g}", "dt", {**base, "dt": frac(f)}) for f in (0.25, 0.35, 0.8)]
     # loading rate (BASE 2.4e4 N/s per m: one loading ramp in about 1 s)
-    specs += [Spec(f"rate_{r:g}", "rate", settings(rate=r)) for r in (9.6e4, 4.8e4, 1.2e4)]
+    specs += [Spec(f"rate_{r:g}", "rate", {**base, "rate": r}) for r in (9.6e4, 4.8e4, 1.2e4)]
     # local damping (BASE 0.3, the paper's) and servo gain (BASE 0.5)
-    specs += [Spec(f"alpha_{a:g}", "alpha", settings(alpha=a)) for a in (0.1, 0.7)]
-    specs += [Spec(f"servo_{g:g}", "servo", settings(servo_alpha=g)) for g in (0.2, 1.0)]
+    specs += [Spec(f"alpha_{a:g}", "alpha", {**base, "alpha": a}) for a in (0.1, 0.7)]
+    specs += [Spec(f"servo_{g:g}", "servo", {**base, "servo_alpha": g}) for g in (0.2, 1.0)]
     return specs
 
 
 def resolution_plan(samples: dict[str, dict]) -> list[Spec]:
     """BASE on every prepared sample of the resolution set, the time step at the
     same fraction of each sample's critical one as BASE on the main sample."""
-    main = samples["count479_seed1"]
-    frac = BASE["dt"] / main["dt_crit"]
+    frac = BASE_FRACTION
     out = []
     for key, s in samples.items():
         if key == "count479_seed1":
@@ -302,12 +305,14 @@ def run_all(specs: list[Spec], samples: dict, build: Path, jobs: int, log) -> No
                 free[0] += min(spec.np, jobs)
                 cond.notify_all()
 
-    for spec in pending:
-        need = min(spec.np, jobs)
+    while pending:
         with cond:
-            while free[0] < need:
+            # the longest spec that fits the free slots (a 2-rank run waits for two)
+            while not any(min(s.np, jobs) <= free[0] for s in pending):
                 cond.wait()
-            free[0] -= need
+            spec = next(s for s in pending if min(s.np, jobs) <= free[0])
+            pending.remove(spec)
+            free[0] -= min(spec.np, jobs)
         t = threading.Thread(target=work, args=(spec,))
         t.start()
         threads.append(t)
