@@ -27,7 +27,7 @@ from soilbag.runner import ROOT, run_deck
 GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
 PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150, **GEOM}
-TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.02, "every": 1000,
+TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.05, "every": 1000,
         "r_dom": 0.012, "x_side": 0.05, **GEOM}
 
 
