@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +20,7 @@ DOCS = ROOT / "docs"
 DATA = ROOT / "postproc" / "soilbag" / "data"
 GOAL = 0.02                     # every listed output within 2 % of the reference
 NOISE_RUNS = ("base", "base_np2", "base_p1")
+NUMERICAL = ("noise", "dt", "rate", "servo")
 
 
 INTRO = """
@@ -46,11 +48,44 @@ Choices the issue left open:
   without `--no-resolution` prepares and runs samples of 240 and 958 disks and
   other seeds of 479 for that comparison (sample-to-sample scatter); it was not
   run for this page.
+* **Holds at the troughs**: two more runs (`hold_rate_*`) repeat the rate
+  comparison with a 0.5 s hold at every trough (`-var hold_trough 0.5`), to
+  see whether the residual strain's dependence on the rate is the sample still
+  moving when the load turns.
 * **Damping and servo gain** are swept although damping is also a model
   parameter (the paper's 0.3): their rows show how much the result depends on
   them, not an error to be removed.
 
 """
+
+
+DEFAULT_TEXT = """**The decks' default.** `decks/soilbag_cyclic` keeps `dt_fraction 0.5` and
+the rate 2.4e4 N/s per m. Between 0.33 and 0.65 of the critical time step
+(`dt_0.25`, `dt_0.35`, `base`) every output's error is the same within its noise
+floor: the time step is not what limits the accuracy. 0.5 lies inside that
+range and keeps the stability margin of docs/stability.md (the estimate may
+fall by 35 % as contacts form before the fix warns at 0.8; at 0.65 that margin
+is 19 %); the main job's report quotes the larger error of the two measured
+fractions around it. The rate is what matters: halving it costs twice the time
+and moves the residual strain and the loop work by 20-30 % (more than their
+noise floors), and the holds show why: the bag rebounds slowly at the trough,
+so the residual strain read at the end of the unloading is not an equilibrium
+value (0.18 at the default rate, 0.13 at half of it, 0.08-0.10 after a 0.5 s
+hold at either rate). 0.5 s is not long enough either (the two rates still
+differ by 20 % in residual strain): users who need residual strains or loop
+areas should hold longer at the troughs (`-var hold_trough`) and check that the
+hold's end no longer moves. The peak strain and the tension at the peaks are
+within 2 % (peak strain) and within their noise floor (tension) at the default;
+a rate twice as fast (`rate_48000`) keeps those two within 2 % at half the cost,
+but moves the residual strain further, so the default stays.
+
+**What a single run can tell.** The noise floor is the scatter between twin
+runs that differ only by round-off (1 and 2 ranks, a time step changed by 1e-9):
+about 2 % for the peak strain, 4 % for the tension at the peaks, 7 % for the
+residual strain, 13 % for the loop work and 20-28 points for the Eq. 4
+differences of the small domains. No time step or
+rate removes it; averaging N independent runs (other seeds, or twins) divides
+it by about sqrt(N)."""
 
 
 @dataclass
@@ -151,11 +186,14 @@ def figure(runs: list[StudyRun], ref: StudyRun, front: list[int], noise: float, 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.5, 5.0))
-    pts = [r for r in runs if r.ok and r is not ref]
-    colors = {"noise": "0.45", "dt": "tab:blue", "rate": "tab:orange", "alpha": "tab:green", "servo": "tab:purple"}
-    for r in pts:
+    pts = [r for r in runs if r.ok and r is not ref and r.group in NUMERICAL]
+    others = [r for r in runs if r.ok and r is not ref and r.group not in NUMERICAL]
+    colors = {"noise": "0.45", "dt": "tab:blue", "rate": "tab:orange", "alpha": "tab:green", "servo": "tab:purple",
+              "hold": "tab:brown"}
+    for r in pts + others:
         e = acc.max_error(r.errors)
-        ax.scatter(r.cpu / 60, 100 * e, color=colors.get(r.group, "k"), s=38, zorder=3)
+        ax.scatter(r.cpu / 60, 100 * e, color=colors.get(r.group, "k"), s=38, zorder=3,
+                   marker="o" if r in pts else "x")
         ax.annotate(r.name, (r.cpu / 60, 100 * e), textcoords="offset points", xytext=(4, 4), fontsize=8)
     fr = [pts[i] for i in front]
     ax.plot([r.cpu / 60 for r in fr], [100 * acc.max_error(r.errors) for r in fr], "k--", lw=1,
@@ -173,7 +211,7 @@ def figure(runs: list[StudyRun], ref: StudyRun, front: list[int], noise: float, 
     ax.set_xlabel("CPU time of the run [min] (1 rank; 2-rank runs: both ranks)")
     ax.set_ylabel("largest error of the listed outputs [%]")
     ax.set_title("Error against run time, 3-cycle test")
-    ax.legend(fontsize=7.5, loc="upper right")
+    ax.legend(fontsize=7.5, loc="lower right")
     # right: the error of each output kind along the time step and the rate
     for group, key, label, marker in (("dt", "dt", "time step / critical", "o"),
                                       ("rate", "rate", "loading rate / 2.4e4 N/s per m", "s")):
@@ -204,7 +242,18 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     ref = byname.get("ref")
     if ref is None or not ref.ok:
         raise SystemExit("accuracy report: the reference run (runs/study/runs/ref) is missing or failed")
+    # the fractions are of the estimate fix timestep/critical makes in the test's scene (dashpots,
+    # local damping, plates, every contact within the skin): the one the decks' dt_fraction means.
+    # The study named its runs by the fraction of the sample's estimate without them (tool).
     dt_crit = info["sample"]["dt_crit"]
+    info["dt_crit_tool"] = dt_crit
+    for name in ("base", "ref"):
+        screen = out / "runs" / name / "screen.txt"
+        m = re.search(r"critical time step ([0-9.eE+-]+) s, set by ([^;]+);", screen.read_text(errors="replace")) \
+            if screen.exists() else None
+        if m:
+            dt_crit, info["dt_crit_set_by"] = float(m.group(1)), m.group(2)
+            break
     for r in runs:
         if r.ok:
             r.errors = acc.errors(r.outputs, ref.outputs)
@@ -212,7 +261,9 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     nf = acc.noise_floor(members) if len(members) >= 2 else {}
     nf_kind = acc.by_kind(nf) if nf else {}
     noise = max(nf_kind.values()) if nf_kind else 0.0
-    pts = [r for r in runs if r.ok and r is not ref]
+    # the front and the recommendation among the numerical knobs (the damping is the paper's model
+    # parameter, the hold a change of the load program: shown, not chosen from)
+    pts = [r for r in runs if r.ok and r is not ref and r.group in NUMERICAL]
     front = acc.pareto_front([(r.cpu, acc.max_error(r.errors)) for r in pts])
     on_front = {pts[i].name for i in front}
     within = [r for r in pts if acc.max_error(r.errors) <= GOAL and r.np == 1]
@@ -221,7 +272,7 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     def resolved(r):
         bk = acc.by_kind(r.errors)
         return all(e <= max(GOAL, nf_kind.get(k, 0.0)) for k, e in bk.items())
-    resolvable = [r for r in pts if r.np == 1 and resolved(r) and r.group in ("noise", "dt", "rate")]
+    resolvable = [r for r in pts if r.np == 1 and resolved(r)]
     cheapest_resolved = min(resolvable, key=lambda r: r.cpu) if resolvable else None
     base = byname.get("base")
 
@@ -237,8 +288,15 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
          f"{info['sample']['seed']}, fabric anisotropy {info['sample']['anisotropy']:+.1%}), at one MPI rank "
          "unless stated, with the energy outputs on (`-var energy 1`), two runs at a time on the "
          "2-core machine.", "",
-         f"Critical time step of the sample (shared estimate `src_fix/core/timestep.h`, every "
-         f"contact, plate and bond spring): **{dt_crit:.3g} s**, set by {info['sample']['dt_crit_set_by']}.", "",
+         f"Critical time step of the test's scene (`fix timestep/critical` at the setup of the cyclic test: every "
+         f"contact within the skin, plate and bond spring, the dashpots, the shared estimate of "
+         f"`src_fix/core/timestep.h`): **{dt_crit:.3g} s**, {info.get('dt_crit_set_by', '')}. The decks' "
+         f"`dt_fraction` is a fraction of it, and so is the table's time-step column. The run names "
+         f"(`dt_0.25` ...) give fractions of the estimate the study made beforehand from the prepared sample's "
+         f"dump without dashpots ({info['dt_crit_tool']:.3g} s; `soilbag-critical-timestep`): `base` is "
+         f"{(byname['base'].settings['dt'] / dt_crit) if 'base' in byname else math.nan:.2f} of the scene's estimate, and `dt_0.8` ({0.8 * info['dt_crit_tool']:.3g} s) is above "
+         f"it, so fix timestep/critical stopped it at the setup with its message (the stability half of the "
+         f"issue, seen in the study).", "",
          "## Outputs and errors", "",
          "The outputs a user reads, per cycle c = 1, 2, 3: peak strain, residual strain, bag tension at "
          "the load peak, the work per cycle (loop area), and the differences of the measured domain "
@@ -251,7 +309,11 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
          "|" + "---|" * (9 + len(kinds) + 2)]
     for r in runs:
         if not r.ok:
-            L.append(f"| {r.name} | {_knob(r, dt_crit)} | — | {r.wall:.0f} | {r.cpu:.0f} | failed (exit {r.returncode}) |")
+            why = "failed"
+            screen = out / "runs" / r.name / "screen.txt"
+            if screen.exists() and "at or above the stable limit" in screen.read_text(errors="replace"):
+                why = "stopped at the setup by fix timestep/critical: above the stable limit"
+            L.append(f"| {r.name} | {_knob(r, dt_crit)} | — | {r.wall:.0f} | {r.cpu:.0f} | {why} (exit {r.returncode}) |")
             continue
         bk = acc.by_kind(r.errors) if r is not ref else {}
         cells = [_fmt_pct(bk.get(k)) if r is not ref else "ref" for k in kinds]
@@ -273,8 +335,10 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
             conv.append((name, what, acc.max_error(byname[name].errors), acc.by_kind(byname[name].errors)))
     L += ["## Is the reference converged?", "",
           "The reference halves the base rate and takes a quarter of the critical time step. The two runs "
-          "that change one of these by a factor of two show how far a further halving would move it "
-          "(errors shrink at least linearly, so the next halving moves it by at most as much):", "",
+          "that change one of these by a factor of two show how far a further halving would move it. Where "
+          "their differences are at the noise floor, the reference is converged as far as a single run can "
+          "show; where they are above it, the reference still depends on that knob and the errors of the sweep "
+          "for that output are lower bounds:", "",
           "| run | what it measures | largest difference [%] | " + " | ".join(acc.LABELS[k] for k in kinds) + " |",
           "|---|---|---|" + "---|" * len(kinds)]
     for name, what, m, bk in conv:
@@ -307,6 +371,24 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
                          f"{100 * c.relative_imbalance:.3f} |")
     worst_imb = max((abs(c.relative_imbalance) for r in runs if r.ok for c in r.balance), default=math.nan)
     L += ["", f"Largest |imbalance| / work over every run and cycle: {100 * worst_imb:.3f} %.", ""]
+    # the residual strain's dependence on the rate, with and without holds at the troughs
+    pairs = [("without holds", "base", "rate_12000"), ("with 0.5 s holds at the troughs", "hold_rate_24000",
+                                                       "hold_rate_12000")]
+    rows = []
+    for label, fast, slow in pairs:
+        if fast in byname and slow in byname and byname[fast].ok and byname[slow].ok:
+            a, b = byname[fast].outputs, byname[slow].outputs
+            d = {k: acc.error(k, a[k], b[k]) for k in b if k in a}
+            bk = acc.by_kind(d)
+            rows.append(f"| {label} | {fast} against {slow} | " + " | ".join(_fmt_pct(bk.get(k)) for k in kinds) + " |")
+    if rows:
+        L += ["## The loading rate, with and without holds at the troughs", "",
+              "Halving the rate from the base's 2.4e4 N/s per m: the difference of each output between the two "
+              "rates at the base time step (relative to the slower run), in percent. The residual strain is read at "
+              "the end of the unloading, where the soil's stress is lowest and its response slowest (the inertial "
+              "number is largest there); with a hold at each trough it is read at the end of the hold.", "",
+              "| program | runs | " + " | ".join(acc.LABELS[k] for k in kinds) + " |", "|---|---|" + "---|" * len(kinds)]
+        L += rows + [""]
     L += ["## Recommended default", ""]
     if default is not None:
         bk = acc.by_kind(default.errors)
@@ -326,6 +408,19 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
               f"test hides) is **{cheapest_resolved.name}** (CPU time {cheapest_resolved.cpu / ref.cpu:.2f} of the "
               "reference's): " + ", ".join(f"{acc.LABELS[k]} {_fmt_pct(bk.get(k))} (floor "
                                            f"{_fmt_pct(nf_kind.get(k))})" for k in kinds) + ".", ""]
+    # per output: the cheapest 1-rank numerical setting within the goal or its noise floor
+    L += ["Per output, the cheapest 1-rank run of the numerical sweep (time step, rate, servo gain, the "
+          "base's twins) whose error is within 2 % or within the noise floor:", "",
+          "| output | cheapest run | its error [%] | noise floor [%] | CPU time / reference's |", "|---|---|---|---|---|"]
+    for k in kinds:
+        ok = [r for r in pts if r.np == 1 and acc.by_kind(r.errors).get(k, math.inf) <= max(GOAL, nf_kind.get(k, 0.0))]
+        if ok:
+            r = min(ok, key=lambda r: r.cpu)
+            L.append(f"| {acc.LABELS[k]} | {r.name} | {_fmt_pct(acc.by_kind(r.errors)[k])} | "
+                     f"{_fmt_pct(nf_kind.get(k))} | {r.cpu / ref.cpu:.2f} |")
+        else:
+            L.append(f"| {acc.LABELS[k]} | none | — | {_fmt_pct(nf_kind.get(k))} | — |")
+    L += ["", DEFAULT_TEXT, ""]
     page = docs / "accuracy.md"
     page.write_text("\n".join(L[:2]) + "\n" + INTRO + "\n".join(L[2:]) + "\n")
 

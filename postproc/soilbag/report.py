@@ -155,34 +155,41 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
     if float(variables.get("dt", 0)) > 0:
         want["fraction"] = float(variables["dt"]) / study["dt_crit"]
 
-    def matches(r):
+    def same_program(r):
         st = r["settings"]
-        return (abs(r["fraction"] / want["fraction"] - 1) < 0.03 and abs(st["rate"] / want["rate"] - 1) < 1e-6
-                and abs(st["alpha"] - want["alpha"]) < 1e-9 and abs(st["servo_alpha"] - want["servo_alpha"]) < 1e-9)
-    found = sorted(((n, r) for n, r in study["runs"].items() if matches(r)), key=lambda x: (x[1]["np"], x[0]))
-    if not found:
-        return lines + [f"The study has no run at these settings (time step {want['fraction']:.2f} of the critical "
-                        f"one, rate {want['rate']:g} N/s per m, damping {want['alpha']:g}, servo gain "
+        return (abs(st["rate"] / want["rate"] - 1) < 1e-6 and abs(st["alpha"] - want["alpha"]) < 1e-9
+                and abs(st["servo_alpha"] - want["servo_alpha"]) < 1e-9
+                and float(st.get("hold_trough", 0)) == float(variables.get("hold_trough", 0)) and r["np"] == 1)
+    cands = sorted(((n, r) for n, r in study["runs"].items() if same_program(r)), key=lambda x: x[1]["fraction"])
+    below = [c for c in cands if c[1]["fraction"] <= want["fraction"] * 1.03]
+    above = [c for c in cands if c[1]["fraction"] >= want["fraction"] * 0.97]
+    if not below or not above:
+        return lines + [f"The study has no runs around these settings (time step {want['fraction']:.2f} of the "
+                        f"critical one, rate {want['rate']:g} N/s per m, damping {want['alpha']:g}, servo gain "
                         f"{want['servo_alpha']:g}); see docs/accuracy.md for the settings it measured.", ""]
-    name, r = found[0]
-    e = r["errors_by_kind"]
+    used = {below[-1][0]: below[-1][1], above[0][0]: above[0][1]}
+    kinds = ("eps_peak", "eps_res", "T_peak", "W", "dyy", "dxx")
+    e = {k: max(r["errors_by_kind"].get(k, float("nan")) for r in used.values()) for k in kinds}
     labels = {"eps_peak": "peak strain", "eps_res": "residual strain", "T_peak": "tension at the peaks",
               "W": "work per cycle", "dyy": "Eq. 4 difference yy (points)", "dxx": "Eq. 4 difference xx (points)"}
     noise = study.get("noise_floor", {})
     ref = study["reference"]["settings"]
+    names = " and ".join(f"`{n}` ({r['fraction']:.2f})" for n, r in used.items())
     lines += [f"These numerical settings (time step {want['fraction']:.2f} of the critical one, rate {want['rate']:g} "
-              f"N/s per m, damping {want['alpha']:g}, servo gain {want['servo_alpha']:g}) are the accuracy study's run "
-              f"`{name}` (docs/accuracy.md). Its largest error against the converged reference (time step "
-              f"{ref['dt'] / study['dt_crit']:.2f} of the critical one, rate {ref['rate']:g}) over the three cycles, "
-              f"by output (in brackets the round-off noise floor between twin runs):", "",
-              "| output | error [%] | noise floor [%] |", "|---|---|---|"]
-    for k, lab in labels.items():
-        if k in e:
-            lines.append(f"| {lab} | {100 * e[k]:.2f} | {100 * noise.get(k, float('nan')):.2f} |")
-    lines += ["", f"Largest: {100 * r['max_error']:.2f} % (goal {100 * study['goal']:.0f} %)"
-              + (f"; the study recommends `{study['recommended']}`." if study.get("recommended") else ".")
-              + " The study ran its own sample of the same generator (prepared at 1 rank), so these are the errors of the "
-              "settings, not of this run's numbers.", ""]
+              f"N/s per m, damping {want['alpha']:g}, servo gain {want['servo_alpha']:g}) lie within the accuracy "
+              f"study's runs {names} (docs/accuracy.md; time-step fractions in brackets). The larger of their errors "
+              f"against the study's reference (time step {ref['dt'] / study['dt_crit']:.2f} of the critical one, rate "
+              f"{ref['rate']:g}) over the three cycles, by output, beside the round-off noise floor between twin runs:",
+              "", "| output | error [%] | noise floor [%] | within 2 % or the noise floor |", "|---|---|---|---|"]
+    for k in kinds:
+        ok = e[k] <= max(study["goal"], noise.get(k, 0.0))
+        lines.append(f"| {labels[k]} | {100 * e[k]:.2f} | {100 * noise.get(k, float('nan')):.2f} | "
+                     f"{'yes' if ok else 'no'} |")
+    lines += ["", "The peak strain and the tension at the peaks are as accurate as a single run can be; the residual "
+              "strain and the loop work depend on the loading rate (the bag is still rebounding when the load turns at "
+              "the trough), and the Eq. 4 differences scatter by tens of points between twin runs: read them as "
+              "such. The study ran its own sample of the same generator (prepared at 1 rank), so these are the "
+              "errors of the settings, not of this run's numbers.", ""]
     return lines
 
 

@@ -42,6 +42,7 @@ TOOL = "soilbag-critical-timestep"
 # servo gain 0.5.
 BASE = {"dt": 2e-6, "rate": 2.4e4, "alpha": 0.3, "servo_alpha": 0.5}
 BASE_FRACTION = 0.5
+HOLD = 0.5          # s, the hold at the troughs of the hold group
 # the run outputs every ~4 ms of simulated time whatever the time step (the
 # deck's default interval at its default step); `every` must divide 10000
 OUTPUT_INTERVAL = 4e-3
@@ -156,9 +157,12 @@ class Spec:
     def variables(self) -> dict:
         s = self.settings
         dt = s["dt"] * (1 + self.perturb)
-        return {"dt": repr(dt), "rate": s["rate"], "alpha": s["alpha"], "servo_alpha": s["servo_alpha"],
-                "every": every_for(s["dt"]), "cycles": 3, "energy": 1, "snapshots": 0,
-                "max_blocks": 20000}
+        out = {"dt": repr(dt), "rate": s["rate"], "alpha": s["alpha"], "servo_alpha": s["servo_alpha"],
+               "every": every_for(s["dt"]), "cycles": 3, "energy": 1, "snapshots": 0,
+               "max_blocks": 20000}
+        if s.get("hold_trough"):
+            out["hold_trough"] = s["hold_trough"]
+        return out
 
 
 def settings(**kw) -> dict:
@@ -190,6 +194,10 @@ def plan(dt_crit: float, quick: bool = False) -> list[Spec]:
     # local damping (BASE 0.3, the paper's) and servo gain (BASE 0.5)
     specs += [Spec(f"alpha_{a:g}", "alpha", {**base, "alpha": a}) for a in (0.1, 0.7)]
     specs += [Spec(f"servo_{g:g}", "servo", {**base, "servo_alpha": g}) for g in (0.2, 1.0)]
+    # the residual strain is read at the end of the unloading: is its rate dependence the
+    # sample still moving when the load turns?  The same two rates with a 0.5 s hold at
+    # every trough (the residual strain then read at the hold's end)
+    specs += [Spec(f"hold_rate_{r:g}", "hold", {**base, "rate": r, "hold_trough": HOLD}) for r in (2.4e4, 1.2e4)]
     return specs
 
 
@@ -352,9 +360,9 @@ def main(argv: list[str] | None = None) -> int:
         specs = plan(samples["count479_seed1"]["dt_crit"], a.quick)
         if not (a.quick or a.no_resolution):
             specs += resolution_plan(samples)
+        (OUT / "plan.json").write_text(json.dumps([asdict(s) for s in specs], indent=1))
         if a.only:
             specs = [s for s in specs if s.name in a.only]
-        (OUT / "plan.json").write_text(json.dumps([asdict(s) for s in specs], indent=1))
         run_all(specs, samples, build, a.jobs, log)
     if a.what in ("report", "all"):
         from .accuracy_report import write
