@@ -189,24 +189,22 @@ void FixEnergyBalance::end_of_step() {
   }
 }
 
-// What this step's pair evaluation will dissipate: the same inputs, the same law.
-void FixEnergyBalance::pre_force(int) {
-  ++force_count_;
+// The touching pairs of the pair style's half neighbour list, with their contact history.
+template <class F>
+void FixEnergyBalance::for_each_touching_pair(F f) const {
   NeighList *list = force->pair->list;
   NeighList *hist = force->pair->listgranhistory;
   if (!list || !hist) return;
   const int dnum = static_cast<PairGran *>(force->pair)->dnum();
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
-  const double *radius = atom->radius, *rmass = atom->rmass;
-  const int *type = atom->type, *mask = atom->mask;
+  double **x = atom->x;
+  const double *radius = atom->radius;
+  const int *mask = atom->mask;
   const int nlocal = atom->nlocal;
-  const double dt = update->dt;
-  double viscous = 0.0, tangential = 0.0;
   for (int ii = 0; ii < list->inum; ++ii) {
     const int i = list->ilist[ii];
     if (!(mask[i] & groupbit)) continue;
     const int *jlist = list->firstneigh[i];
-    const double *allhist = hist->firstdouble[i];
+    double *allhist = hist->firstdouble[i];
     for (int jj = 0; jj < list->numneigh[i]; ++jj) {
       const int j = jlist[jj] & NEIGHMASK;
       if (!(mask[j] & groupbit)) continue;
@@ -214,30 +212,42 @@ void FixEnergyBalance::pre_force(int) {
       const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       const double radsum = radius[i] + radius[j];
       if (!(rsq < radsum * radsum)) continue;
-      const double r = std::sqrt(rsq), rinv = 1.0 / r;
-      const double en[3] = {d[0] * rinv, d[1] * rinv, d[2] * rinv};
-      const double delta = radsum - r;
-      // relative velocity at the contact point (LIGGGHTS' default surface model)
-      const double vr[3] = {v[i][0] - v[j][0], v[i][1] - v[j][1], v[i][2] - v[j][2]};
-      const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
-      const double cri = radius[i] - 0.5 * delta, crj = radius[j] - 0.5 * delta;
-      double wr[3];
-      for (int k = 0; k < 3; ++k) wr[k] = (cri * omega[i][k] + crj * omega[j][k]) * rinv;
-      const double vt[3] = {vr[0] - vn * en[0] - (d[2] * wr[1] - d[1] * wr[2]),
-                            vr[1] - vn * en[1] - (d[0] * wr[2] - d[2] * wr[0]),
-                            vr[2] - vn * en[2] - (d[1] * wr[0] - d[0] * wr[1])};
-      const int ti = type[i], tj = type[j];
-      core::LinearContactLaw l = law(ti, tj);
-      const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
-      const double g = per_mass_damping_ ? meff : 1.0;
-      l.cn = g * gn_[ti * (ntypes_ + 1) + tj];
-      l.ct = g * gt_[ti * (ntypes_ + 1) + tj];
-      const core::ContactStepEnergy e = core::linear_contact_step(l, delta, vn, vt, en, &allhist[dnum * jj], dt, true);
-      const double w = j < nlocal ? 1.0 : 0.5;
-      viscous += w * e.viscous;
-      tangential += w * e.tangential;
+      f(i, j, d, rsq, radsum, &allhist[dnum * jj], j < nlocal ? 1.0 : 0.5);
     }
   }
+}
+
+// What this step's pair evaluation will dissipate: the same inputs, the same law.
+void FixEnergyBalance::pre_force(int) {
+  ++force_count_;
+  double **v = atom->v, **omega = atom->omega;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  const int *type = atom->type;
+  const double dt = update->dt;
+  double viscous = 0.0, tangential = 0.0;
+  for_each_touching_pair([&](int i, int j, const double *d, double rsq, double radsum, double *history, double w) {
+    const double r = std::sqrt(rsq), rinv = 1.0 / r;
+    const double en[3] = {d[0] * rinv, d[1] * rinv, d[2] * rinv};
+    const double delta = radsum - r;
+    // relative velocity at the contact point (LIGGGHTS' default surface model)
+    const double vr[3] = {v[i][0] - v[j][0], v[i][1] - v[j][1], v[i][2] - v[j][2]};
+    const double vn = vr[0] * en[0] + vr[1] * en[1] + vr[2] * en[2];
+    const double cri = radius[i] - 0.5 * delta, crj = radius[j] - 0.5 * delta;
+    double wr[3];
+    for (int k = 0; k < 3; ++k) wr[k] = (cri * omega[i][k] + crj * omega[j][k]) * rinv;
+    const double vt[3] = {vr[0] - vn * en[0] - (d[2] * wr[1] - d[1] * wr[2]),
+                          vr[1] - vn * en[1] - (d[0] * wr[2] - d[2] * wr[0]),
+                          vr[2] - vn * en[2] - (d[1] * wr[0] - d[0] * wr[1])};
+    const int ti = type[i], tj = type[j];
+    core::LinearContactLaw l = law(ti, tj);
+    const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
+    const double g = per_mass_damping_ ? meff : 1.0;
+    l.cn = g * gn_[ti * (ntypes_ + 1) + tj];
+    l.ct = g * gt_[ti * (ntypes_ + 1) + tj];
+    const core::ContactStepEnergy e = core::linear_contact_step(l, delta, vn, vt, en, history, dt, true);
+    viscous += w * e.viscous;
+    tangential += w * e.tangential;
+  });
   acc_[kViscous] += viscous;
   acc_[kTangential] += tangential;
 }
@@ -246,7 +256,7 @@ void FixEnergyBalance::pre_force(int) {
 
 void FixEnergyBalance::evaluate_state() {
   double local[kNumState] = {0.0};
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  double **v = atom->v, **omega = atom->omega;
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *type = atom->type, *mask = atom->mask;
   const int nlocal = atom->nlocal;
@@ -257,30 +267,13 @@ void FixEnergyBalance::evaluate_state() {
     local[kKinRot] += 0.5 * inertia * rmass[i] * radius[i] * radius[i] *
                       (omega[i][0] * omega[i][0] + omega[i][1] * omega[i][1] + omega[i][2] * omega[i][2]);
   }
-  NeighList *list = force->pair->list;
-  NeighList *hist = force->pair->listgranhistory;
-  if (list && hist) {
-    const int dnum = static_cast<PairGran *>(force->pair)->dnum();
-    for (int ii = 0; ii < list->inum; ++ii) {
-      const int i = list->ilist[ii];
-      if (!(mask[i] & groupbit)) continue;
-      const int *jlist = list->firstneigh[i];
-      const double *allhist = hist->firstdouble[i];
-      for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[j] & groupbit)) continue;
-        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-        const double rsq = dx * dx + dy * dy + dz * dz, radsum = radius[i] + radius[j];
-        if (!(rsq < radsum * radsum)) continue;
-        const double delta = radsum - std::sqrt(rsq);
-        const core::LinearContactLaw &l = law(type[i], type[j]);
-        const double w = j < nlocal ? 1.0 : 0.5;
-        local[kPairElastic] += w * core::contact_elastic_energy(l, delta, &allhist[dnum * jj]);
-        local[kContacts] += w;
-        local[kMeanFn] += w * l.kn * delta;  // summed here, divided below
-      }
-    }
-  }
+  for_each_touching_pair([&](int i, int j, const double *, double rsq, double radsum, double *history, double w) {
+    const double delta = radsum - std::sqrt(rsq);
+    const core::LinearContactLaw &l = law(type[i], type[j]);
+    local[kPairElastic] += w * core::contact_elastic_energy(l, delta, history);
+    local[kContacts] += w;
+    local[kMeanFn] += w * l.kn * delta;  // summed here, divided below
+  });
   for (size_t wi = 0; wi < walls_.size(); ++wi) {
     FixWallServo *wall = walls_[wi];
     const double pos = wall->compute_vector(0);

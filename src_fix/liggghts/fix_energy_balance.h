@@ -63,6 +63,9 @@ class FixEnergyBalance : public Fix {
   const soilbag::core::LinearContactLaw &law(int ti, int tj) const { return law_[ti * (ntypes_ + 1) + tj]; }
   double wall_axis_force(int w) const;
   void evaluate_state();
+  // Calls f(i, j, d, rsq, radsum, history of the pair, weight) for every touching pair of
+  // group atoms in the pair style's half list (weight 1/2 for a pair with a ghost, see the .cpp).
+  template <class F> void for_each_touching_pair(F f) const;
   [[noreturn]] void fail(const std::string &msg) const;
 };
 
