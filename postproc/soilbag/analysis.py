@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import formulas as f
+from .geometry import Stadium
 from .metrics import CycleMetrics, per_cycle
 from .readers import read_dump, read_table
 
@@ -31,12 +32,17 @@ class Geometry:
     thickness: float = 1.0      # m
 
     @property
+    def stadium(self) -> Stadium:
+        """The generated centreline (Eqs. 8-9): r0 = H/2, l0 = B - H."""
+        return Stadium(self.B, self.H)
+
+    @property
     def r0(self) -> float:
-        return 0.5 * self.H
+        return self.stadium.r0
 
     @property
     def l0(self) -> float:
-        return self.B - self.H
+        return self.stadium.l0
 
     @property
     def k_bag(self) -> float:
