@@ -19,6 +19,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -35,6 +36,8 @@
 #include "memory.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "restart_check.h"
+#include "restart_record.h"
 #include "style_args.h"
 #include "update.h"
 
@@ -45,6 +48,10 @@ namespace core = soilbag::core;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kRecordVersion = 1;  // format of the global and per-atom restart records
+// A bond longer than this many times its atoms' contact distance (or its given
+// reference length) when the fix is defined joins atoms that are not neighbours.
+constexpr double kNeighbourFactor = 2.0;
 
 // Moment-of-inertia prefactor of fix nve/sphere: disk in 2D, sphere in 3D.
 double inertia_factor(bool three_d) { return three_d ? 0.4 : 0.5; }
@@ -140,13 +147,11 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       iarg += 2;
     } else if (!std::strcmp(key, "local")) {
       args.need(iarg, narg, 1, key, "a number of steps");
-      const long n = args.integer(arg[iarg + 1], "keyword 'local'");
-      if (n < 0) fail(std::string("keyword 'local' must be >= 0, got ") + arg[iarg + 1]);
-      local_every_ = static_cast<int>(n);
+      local_every_ = static_cast<int>(args.integer(arg[iarg + 1], "keyword 'local'", 0, soilbag::kMaxInt));
       iarg += 2;
     } else if (!std::strcmp(key, "leak")) {
       args.need(iarg, narg, 2, key, "'N group-ID' (group-ID 'none': bonds only)");
-      const long n = args.integer(arg[iarg + 1], "keyword 'leak'");
+      const long n = args.integer(arg[iarg + 1], "keyword 'leak'", LONG_MIN, soilbag::kMaxInt);
       if (n < 1) fail(std::string("keyword 'leak' needs N >= 1 steps, got ") + arg[iarg + 1]);
       leak_every_ = static_cast<int>(n);
       leak_group_ = std::strcmp(arg[iarg + 2], "none") ? arg[iarg + 2] : "";
@@ -202,15 +207,20 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     }
   }
 
+  check_other_chains();
+
   // every chain atom must exist once and be in the group; reference lengths
   const std::vector<double> g = gather_atoms();
   for (size_t c = 0; c < chains_.size(); ++c)
     for (int k = chains_[c].first_atom; k < chains_[c].first_atom + chains_[c].natoms; ++k) {
+      const std::string renumbered = " (if atoms were deleted with 'delete_atoms ... compress yes' after the "
+                                     "chain's IDs were chosen, the IDs now name other particles)";
       if (g[7 * k + 5] < 0.5)
-        fail("chain " + std::to_string(c + 1) + ": atom ID " + std::to_string(atoms_[k]) + " does not exist");
+        fail("chain " + std::to_string(c + 1) + ": atom ID " + std::to_string(atoms_[k]) + " does not exist" +
+             renumbered);
       if (g[7 * k + 6] < 0.5)
         fail("chain " + std::to_string(c + 1) + ": atom ID " + std::to_string(atoms_[k]) + " is not in group '" +
-             group->names[igroup] + "'");
+             group->names[igroup] + "'" + renumbered);
     }
   r0_.resize(bonds_.size());
   std::vector<double> dirs(3 * bonds_.size()), lengths(bonds_.size());
@@ -223,6 +233,17 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     r0_[b] = given > 0.0 ? given : r;
     lengths[b] = r;
     if (!(r > 0.0)) fail(bond_name(b) + ": the two atoms are at the same position");
+    // consecutive IDs that are not neighbours: a numbering that changed since the IDs were chosen
+    const double contact = g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3];
+    const double limit = kNeighbourFactor * std::max(contact, given);
+    if (contact > 0.0 && !(r <= limit))  // (radius 0 is init()'s error)
+      fail("chain " + std::to_string(bonds_[b].chain + 1) + ": atoms " + std::to_string(atoms_[bonds_[b].pa]) +
+           " and " + std::to_string(atoms_[bonds_[b].pb]) + ", consecutive in the chain, are " + fmt(r) +
+           " m apart, more than " + fmt(kNeighbourFactor) + " times " +
+           (given > contact ? "the chain's reference length " : "their contact distance r_a + r_b = ") +
+           fmt(std::max(contact, given)) + " m, so they are not neighbours: were atoms renumbered "
+           "(delete_atoms ... compress yes) or deleted after the chain's IDs were chosen? Give the chain the "
+           "current IDs of its particles, in order");
     const double sign = bonds_[b].lo_first ? 1.0 : -1.0;  // direction from lo to hi
     for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
   }
@@ -295,6 +316,9 @@ void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::
       long &v = k == 0 ? first : last;
       if (!soilbag::parse_long(arg[iarg + 2 + k], v) || v < 1)
         fail(label + ": atom IDs must be integers >= 1, got '" + arg[iarg + 2 + k] + "'");
+      if (v > soilbag::kMaxInt)
+        fail(label + ": atom ID " + arg[iarg + 2 + k] + " is beyond the largest atom ID " +
+             std::to_string(soilbag::kMaxInt));
     }
     if (std::labs(last - first) + 1 > atom->natoms)
       fail(label + ": the ID range " + arg[iarg + 2] + ".." + arg[iarg + 3] + " is longer than the number of atoms (" +
@@ -348,6 +372,27 @@ void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::
   ids.push_back(list);
   chains_.push_back(ch);
   iarg = next;
+}
+
+// Two fixes bag/chain on the same atoms would bond them twice (each checks its
+// own springs only): a particle may belong to one chain of one fix.
+void FixBagChain::check_other_chains() const {
+  std::unordered_map<int, int> mine;  // atom ID -> chain (1-based)
+  for (int c = 0; c < chain_count(); ++c)
+    for (int k = chains_[c].first_atom; k < chains_[c].first_atom + chains_[c].natoms; ++k) mine[atoms_[k]] = c + 1;
+  for (int f = 0; f < modify->nfix; ++f) {
+    auto *other = modify->fix[f] ? dynamic_cast<FixBagChain *>(modify->fix[f]) : nullptr;
+    if (!other || other == this) continue;
+    for (int c = 0; c < other->chain_count(); ++c)
+      for (int tag : other->chain_ids(c)) {
+        auto it = mine.find(tag);
+        if (it == mine.end()) continue;
+        fail("atom ID " + std::to_string(tag) + " is in chain " + std::to_string(it->second) +
+             " of this fix and in chain " + std::to_string(c + 1) + " of fix bag/chain " + other->id +
+             "; a particle may belong to one chain of one fix bag/chain only (two fixes on the same atoms "
+             "bond them twice)");
+      }
+  }
 }
 
 int FixBagChain::local_index(int tag) const {
@@ -426,7 +471,11 @@ void FixBagChain::check_timestep() {
   const std::vector<double> g = gather_atoms();
   const int n = static_cast<int>(atoms_.size());
   for (int k = 0; k < n; ++k)
-    if (!(g[7 * k + 3] > 0.0 && g[7 * k + 4] > 0.0))
+    if (g[7 * k + 5] < 0.5)
+      fail("atom ID " + std::to_string(atoms_[k]) + " of a chain no longer exists (deleted, e.g. by delete_atoms, "
+           "or lost: left the box); the bag cannot continue without it");
+  for (int k = 0; k < n; ++k)
+    if (!(g[7 * k + 3] > 0.0 && g[7 * k + 4] > 0.0 && std::isfinite(g[7 * k + 3]) && std::isfinite(g[7 * k + 4])))
       fail("atom ID " + std::to_string(atoms_[k]) + " of a chain needs radius > 0 and mass > 0");
   const double c = inertia_factor(three_d_);
   std::vector<core::DofRow> trans, rot;
@@ -603,6 +652,55 @@ void FixBagChain::check_leaks() {
 
 /* ---------------------------------------------------------------------- */
 
+// At the start of every run (collective): every chain atom still exists, and
+// the atoms that carry bond state are the atoms the chains name.  Atoms are
+// deleted, and renumbered (delete_atoms ... compress yes), only between runs.
+void FixBagChain::check_chain_ids() {
+  const int nlocal = atom->nlocal;
+  const int nb = static_cast<int>(bonds_.size());
+  int missing = INT_MAX;
+  std::vector<int> seen(atoms_.size(), 0), seen_all(atoms_.size(), 0);
+  for (size_t k = 0; k < atoms_.size(); ++k) {
+    const int i = local_index(atoms_[k]);
+    seen[k] = i >= 0 && i < nlocal;
+  }
+  MPI_Allreduce(seen.data(), seen_all.data(), static_cast<int>(seen.size()), MPI_INT, MPI_MAX, world);
+  for (size_t k = 0; k < atoms_.size(); ++k)
+    if (!seen_all[k]) missing = std::min(missing, atoms_[k]);
+  int missing_all = INT_MAX;
+  MPI_Allreduce(&missing, &missing_all, 1, MPI_INT, MPI_MIN, world);
+  if (missing_all != INT_MAX)
+    fail("atom ID " + std::to_string(missing_all) + " of a chain no longer exists (deleted, e.g. by delete_atoms, "
+         "or lost: left the box); the bag cannot continue without it");
+  int holder = INT_MAX, lacking = INT_MAX;  // an atom holding another ID's bond state; a chain atom holding none
+  for (int i = 0; i < nlocal; ++i) {
+    const int tag = atom->tag[i];
+    for (int sl = 0; sl < kSlots; ++sl) {
+      const double index = slots_[i][sl * kSlot + kIndex];
+      if (index == 0.0) continue;
+      const int b = static_cast<int>(index) - 1;
+      if (b < 0 || b >= nb || (bonds_[b].lo != tag && bonds_[b].hi != tag)) holder = std::min(holder, tag);
+    }
+  }
+  for (int b = 0; b < nb; ++b)
+    for (int tag : {bonds_[b].lo, bonds_[b].hi}) {
+      const int i = local_index(tag);
+      if (i >= 0 && i < nlocal && find_slot(i, b) < 0) lacking = std::min(lacking, tag);
+    }
+  int found[2] = {holder, lacking}, found_all[2];
+  MPI_Allreduce(found, found_all, 2, MPI_INT, MPI_MIN, world);
+  if (found_all[0] == INT_MAX && found_all[1] == INT_MAX) return;
+  std::string what;
+  if (found_all[0] != INT_MAX)
+    what = "atom ID " + std::to_string(found_all[0]) + " holds the state of a bond between other atom IDs";
+  if (found_all[1] != INT_MAX)
+    what += std::string(what.empty() ? "" : ", and ") + "chain atom ID " + std::to_string(found_all[1]) +
+            " holds no state of its bonds";
+  fail("the atoms were renumbered since the fix was defined (delete_atoms ... compress yes gives new IDs): " + what +
+       ", so the chains now name other particles; delete atoms with 'compress no', or define the fix again with "
+       "the new IDs");
+}
+
 // The list of bonds this rank computes; valid until the next exchange of atoms,
 // so rebuilt in setup and on every reneighbouring step.  Also the place where
 // the decomposition is checked, collectively: every chain atom owned somewhere,
@@ -659,6 +757,13 @@ void FixBagChain::rebuild_work() {
          fmt(cut) + " m, so its atoms may not see each other across MPI ranks; " + raise);
   if (missing_all > 0) {
     const int b = missing_all - 1;
+    for (int tag : {bonds_[b].lo, bonds_[b].hi}) {  // an atom that is gone is not a ghost-cutoff matter
+      const int i = local_index(tag);
+      int here = i >= 0 && i < nlocal, anywhere = 0;
+      MPI_Allreduce(&here, &anywhere, 1, MPI_INT, MPI_MAX, world);
+      if (!anywhere)
+        fail(bond_name(b) + ": atom ID " + std::to_string(tag) + " no longer exists (lost: left the box?)");
+    }
     fail(bond_name(b) + ": the ranks owning atoms " + std::to_string(bonds_[b].lo) + " and " +
          std::to_string(bonds_[b].hi) + " do not both see them (an atom was lost, or the bond is too long for the "
          "ghost cutoff " + fmt(cut) + " m); " + raise);
@@ -672,11 +777,13 @@ void FixBagChain::rebuild_work() {
     }
     MPI_Allreduce(seen.data(), seen_all.data(), static_cast<int>(seen.size()), MPI_INT, MPI_MAX, world);
     const size_t k = std::find(seen_all.begin(), seen_all.end(), 0) - seen_all.begin();
-    fail("atom ID " + std::to_string(k < atoms_.size() ? atoms_[k] : 0) + " of a chain was lost (left the box?)");
+    fail("atom ID " + std::to_string(k < atoms_.size() ? atoms_[k] : 0) + " of a chain no longer exists (lost: left "
+         "the box?)");
   }
 }
 
 void FixBagChain::setup_pre_force(int) {
+  check_chain_ids();
   rebuild_work();
   compute_bonds(0.0);  // forces of the current state: no increment in a setup
 }
@@ -1051,30 +1158,64 @@ int FixBagChain::unpack_exchange(int nlocal, double *buf) {
   return 1 + used * kSlot;
 }
 
+// Per-atom record: [length, tag, number of slots, slot data ..., checksum].
 int FixBagChain::pack_restart(int i, double *buf) {
-  const int m = pack_exchange(i, buf + 1);
-  buf[0] = m + 1;
-  return m + 1;
+  const int m = pack_exchange(i, buf + 2);
+  buf[0] = m + 3;
+  buf[1] = core::peratom_tag(core::RecordStyle::kBagChain, kRecordVersion);
+  buf[m + 2] = core::peratom_checksum(buf + 2, m, static_cast<long>(atom->tag[i]));
+  return m + 3;
 }
 
+// Checks the record before it becomes bond state: its length, tag and
+// checksum, and that every slot names a bond of this atom's ID with a broken
+// flag of 0 or 1 and finite values (rank-local: an error on the rank reading it).
 void FixBagChain::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
+  const int store = atom->nextra_store;
   int m = 0;
-  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  unpack_exchange(nlocal, &extra[nlocal][m + 1]);
+  for (int k = 0; k < nth; ++k) {
+    const double len = m < store ? extra[nlocal][m] : -1.0;
+    if (!(len >= 1.0 && len <= store)) { m = store; break; }
+    m += static_cast<int>(len);
+  }
+  const int tag = atom->tag[nlocal];
+  const double *r = m + 4 <= store ? &extra[nlocal][m] : nullptr;
+  const double used = r ? r[2] : -1.0;
+  const int n = 1 + static_cast<int>(used) * kSlot;  // values under the checksum
+  bool sound = r && r[1] == core::peratom_tag(core::RecordStyle::kBagChain, kRecordVersion) &&
+               (used == 0.0 || used == 1.0 || used == 2.0) && r[0] == 3.0 + n && m + 3 + n <= store &&
+               r[2 + n] == core::peratom_checksum(r + 2, n, static_cast<long>(tag));
+  for (int sl = 0; sound && sl < static_cast<int>(used); ++sl) {
+    const double *q = r + 3 + sl * kSlot;
+    for (int k = 0; sound && k < kSlot; ++k) sound = std::isfinite(q[k]);
+    const double index = q[kIndex];
+    sound = sound && index >= 1.0 && index <= static_cast<double>(bonds_.size()) && index == std::floor(index) &&
+            (q[kBrokenFlag] == 0.0 || q[kBrokenFlag] == 1.0);
+    if (sound) {
+      const Bond &b = bonds_[static_cast<int>(index) - 1];
+      sound = b.lo == tag || b.hi == tag;
+    }
+  }
+  if (!sound)
+    soilbag::StyleArgs(lmp, "Fix", "bag/chain", id)
+        .fail_one("the restart file's per-atom record of atom ID " + std::to_string(tag) +
+                  " is not bag/chain bond state of format version " + std::to_string(kRecordVersion) +
+                  " for this atom (damaged or cut short, or written by an older version of the package)");
+  unpack_exchange(nlocal, &extra[nlocal][m + 2]);
 }
 
 int FixBagChain::size_restart(int i) {
   int used = 0;
   for (int s = 0; s < kSlots; ++s)
     if (slots_[i][s * kSlot + kIndex] != 0.0) ++used;
-  return 2 + used * kSlot;
+  return 4 + used * kSlot;
 }
 
-int FixBagChain::maxsize_restart() { return 2 + kPerAtom; }
+int FixBagChain::maxsize_restart() { return 4 + kPerAtom; }
 
 // Global restart data: the topology (to check the fix is redefined with the
-// same chains) and the reference lengths.
+// same chains) and the reference lengths, in the package's record format.
 void FixBagChain::write_restart(FILE *fp) {
   if (comm->me != 0) return;
   std::vector<double> list;
@@ -1085,21 +1226,52 @@ void FixBagChain::write_restart(FILE *fp) {
     list.push_back(bonds_[b].hi);
     list.push_back(r0_[b]);
   }
+  list = core::pack_record(core::RecordStyle::kBagChain, kRecordVersion, list);
   const int size = static_cast<int>(list.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(list.data(), sizeof(double), list.size(), fp);
 }
 
 void FixBagChain::restart(char *buf) {
-  const double *list = reinterpret_cast<const double *>(buf);
-  const int nchains = static_cast<int>(list[0]), nbonds = static_cast<int>(list[1]);
-  bool same = nchains == chain_count() && nbonds == static_cast<int>(bonds_.size());
-  for (int b = 0; same && b < nbonds; ++b)
-    same = static_cast<int>(list[2 + 3 * b]) == bonds_[b].lo && static_cast<int>(list[3 + 3 * b]) == bonds_[b].hi;
+  std::vector<double> list;
+  const std::string problem =
+      core::unpack_record(buf, soilbag::restart_bytes(buf), core::RecordStyle::kBagChain, kRecordVersion, list);
+  if (!problem.empty()) fail("the restart file's record of this fix " + problem);
+  const double nchains = list.size() >= 2 ? list[0] : -1.0, nbonds = list.size() >= 2 ? list[1] : -1.0;
+  bool sound = nchains >= 1.0 && nbonds >= 1.0 && nchains == std::floor(nchains) && nbonds == std::floor(nbonds) &&
+               list.size() == 2 + 3 * static_cast<size_t>(nbonds);
+  for (size_t b = 0; sound && b < static_cast<size_t>(nbonds); ++b)
+    sound = std::isfinite(list[4 + 3 * b]) && list[4 + 3 * b] > 0.0;
+  if (!sound)
+    fail("the restart file's record of this fix holds " + std::to_string(list.size()) +
+         " values that are not chains with bonds and reference lengths > 0 (damaged)");
+  bool same = static_cast<int>(nchains) == chain_count() && static_cast<size_t>(nbonds) == bonds_.size();
+  for (size_t b = 0; same && b < bonds_.size(); ++b)
+    same = list[2 + 3 * b] == bonds_[b].lo && list[3 + 3 * b] == bonds_[b].hi;
   if (!same)
-    fail("the chains differ from those stored in the restart file (" + std::to_string(nchains) + " chain(s), " +
-         std::to_string(nbonds) + " bonds): define the fix with the same chains as before the restart");
-  for (int b = 0; b < nbonds; ++b) r0_[b] = list[4 + 3 * b];
+    fail("the chains differ from those stored in the restart file (" + std::to_string(static_cast<long>(nchains)) +
+         " chain(s), " + std::to_string(static_cast<long>(nbonds)) +
+         " bonds): define the fix with the same chains as before the restart");
+  for (size_t b = 0; b < bonds_.size(); ++b) r0_[b] = list[4 + 3 * b];
+}
+
+// The restart file held bag state under other IDs only: continuing with
+// another ID would restart the bonds unloaded, at the current distances, with
+// no record of broken bonds (the silent reset).  An error.
+void FixBagChain::post_create() {
+  if (recent_restart) return;
+  const std::string other = soilbag::restart_style_under_id(lmp, this);
+  if (!other.empty() && comm->me == 0) {
+    const std::string text = std::string("Fix bag/chain ") + id + ": the restart file holds the state of a fix " +
+                             other + " with this ID, not of a fix bag/chain; that state is not restored";
+    error->warning(FLERR, text.c_str());
+  }
+  const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
+  if (ids.empty()) return;
+  fail("the restart file holds the bond state (reference lengths, shear forces and moments, broken bonds) of fix "
+       "bag/chain " + soilbag::quoted_list(ids) + ", none for '" + id + "': with this ID the bonds would restart "
+       "unloaded at their current lengths; define the fix with ID " + soilbag::quoted_list(ids) +
+       " to continue the bag, or define it after a 'run 0' to start a new bag on purpose");
 }
 
 double FixBagChain::memory_usage() {

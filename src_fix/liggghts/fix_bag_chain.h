@@ -36,6 +36,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  void post_create() override;
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
   void set_arrays(int) override;
@@ -146,6 +147,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   void ensure_stats();
   void fill_local();
   void check_timestep();
+  void check_other_chains() const;
+  void check_chain_ids();
   void init_leak_check();
   void check_leaks();
 };

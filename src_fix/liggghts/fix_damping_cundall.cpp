@@ -9,8 +9,12 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <climits>
+#include <cmath>
 #include <cstring>
 #include <type_traits>
+#include <vector>
 
 #include "atom.h"
 #include "comm.h"
@@ -21,8 +25,10 @@
 #include "input.h"
 #include "memory.h"
 #include "modify.h"
-#include "update.h"
+#include "restart_check.h"
+#include "restart_record.h"
 #include "style_args.h"
+#include "update.h"
 #include "variable.h"
 
 using namespace LAMMPS_NS;
@@ -31,6 +37,8 @@ using soilbag::core::cundall_alpha_valid;
 using soilbag::core::cundall_damp_dof;
 
 namespace {
+
+constexpr int kRecordVersion = 1;  // restart record: dissipated energy (translation, rotation), tracked flag
 
 // Post-force fixes that do not add force, so they may come after this fix.
 bool adds_no_force(const char *style) {
@@ -88,7 +96,7 @@ FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
              ", got '" + arg[iarg + 1] + "'");
       if (!soilbag::parse_double(arg[iarg + 2], ratio) || ratio < 0.0)
         fail("keyword 'scale': ratio for type " + std::to_string(type) +
-             " must be a number >= 0, got '" + arg[iarg + 2] + "'");
+             " must be a finite number >= 0, got '" + arg[iarg + 2] + "'");
       if (!cundall_alpha_valid(gamma_lin_ * ratio) || !cundall_alpha_valid(gamma_ang_ * ratio))
         fail("keyword 'scale': ratio " + std::string(arg[iarg + 2]) + " for type " + std::to_string(type) +
              " makes a damping coefficient gamma*ratio >= 1");
@@ -140,10 +148,31 @@ void FixDampingCundall::init() {
   // the damping loop divides by m r^2: point particles have no rotational inertia
   int bad = 0;
   for (int i = 0; i < atom->nlocal; ++i)
-    if ((atom->mask[i] & groupbit) && !(atom->radius[i] > 0.0 && atom->rmass[i] > 0.0)) bad = 1;
+    if ((atom->mask[i] & groupbit) && !(atom->radius[i] > 0.0 && atom->rmass[i] > 0.0 &&
+                                        std::isfinite(atom->radius[i]) && std::isfinite(atom->rmass[i])))
+      bad = 1;
   int any = 0;
   MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, world);
   if (any) fail("every particle of the group needs radius > 0 and mass > 0");
+  check_overlap();
+}
+
+// Two damping fixes on one particle damp it twice (the second damps what the
+// first left): an error, naming the first such particle and the other fix.
+void FixDampingCundall::check_overlap() {
+  const int me_index = modify->find_fix(id);
+  for (int k = 0; k < me_index; ++k) {
+    const Fix *other = modify->fix[k];
+    if (std::strcmp(other->style, "damping/cundall") != 0) continue;
+    int first = INT_MAX, first_all = INT_MAX;
+    for (int i = 0; i < atom->nlocal; ++i)
+      if ((atom->mask[i] & groupbit) && (atom->mask[i] & other->groupbit))
+        first = std::min(first, static_cast<int>(atom->tag[i]));
+    MPI_Allreduce(&first, &first_all, 1, MPI_INT, MPI_MIN, world);
+    if (first_all != INT_MAX)
+      fail(std::string("atom ID ") + std::to_string(first_all) + " is also damped by fix damping/cundall " +
+           other->id + ": a particle may be damped by one fix damping/cundall only (give them disjoint groups)");
+  }
 }
 
 // The damping force is a fraction of the force present when post_force() runs:
@@ -212,9 +241,14 @@ void FixDampingCundall::damp(bool in_setup) {
     input->variable->compute_atom(scale_var_index_, igroup, atom_scale_, 1, 0);
     for (int i = 0; i < nlocal; ++i)
       if ((mask[i] & groupbit) &&
-          (!cundall_alpha_valid(gamma_lin_ * atom_scale_[i]) || !cundall_alpha_valid(gamma_ang_ * atom_scale_[i]))) {
-        soilbag::StyleArgs(lmp, "Fix", "damping/cundall", id)
-            .fail_one("scale variable '" + scale_var_ + "' gives " + std::to_string(atom_scale_[i]) +
+          (!cundall_alpha_valid(gamma_lin_ * atom_scale_[i]) || !cundall_alpha_valid(gamma_ang_ * atom_scale_[i]) ||
+           !std::isfinite(atom_scale_[i]))) {
+        const soilbag::StyleArgs args(lmp, "Fix", "damping/cundall", id);
+        if (!std::isfinite(atom_scale_[i]))
+          args.fail_one("variable '" + scale_var_ + "' for keyword 'scale' gives " +
+                        soilbag::number_text(atom_scale_[i]) + " for atom ID " + std::to_string(atom->tag[i]) +
+                        " at step " + args.step_text() + " (must be a finite number)");
+        args.fail_one("scale variable '" + scale_var_ + "' gives " + std::to_string(atom_scale_[i]) +
                       " for atom ID " + std::to_string(atom->tag[i]) +
                       ", so a damping coefficient gamma*scale leaves [0,1)");
       }
@@ -297,20 +331,46 @@ double FixDampingCundall::compute_vector(int n) {
 // Restart: the dissipated energy so far, so an energy balance continues across
 // a restart.  Rank 0 carries the restored total; the others restart from zero.
 // The pending half kick is not stored: the next run's setup recomputes it.
+// The record carries the package's header (core/restart_record.h).
 void FixDampingCundall::write_restart(FILE *fp) {
   double total[2] = {0.0, 0.0};  // translation, rotation
   MPI_Allreduce(dissipated_, total, 2, MPI_DOUBLE, MPI_SUM, world);
   if (comm->me == 0) {
-    const int size = 2 * sizeof(double);
+    const std::vector<double> list = soilbag::core::pack_record(
+        soilbag::core::RecordStyle::kDampingCundall, kRecordVersion, {total[0], total[1], track_energy_ ? 1.0 : 0.0});
+    const int size = static_cast<int>(list.size() * sizeof(double));
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(total, sizeof(double), 2, fp);
+    fwrite(list.data(), sizeof(double), list.size(), fp);
   }
 }
 
 void FixDampingCundall::restart(char *buf) {
-  const double *list = reinterpret_cast<const double *>(buf);
-  dissipated_[0] = comm->me == 0 ? list[0] : 0.0;
-  dissipated_[1] = comm->me == 0 ? list[1] : 0.0;
+  std::vector<double> v;
+  const std::string problem = soilbag::core::unpack_record(buf, soilbag::restart_bytes(buf),
+                                                           soilbag::core::RecordStyle::kDampingCundall, kRecordVersion, v);
+  if (!problem.empty()) fail("the restart file's record of this fix " + problem);
+  if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]))
+    fail("the restart file's record of this fix holds " + std::to_string(v.size()) +
+         " values or a non-finite energy; expected the dissipated energy of translation and rotation (damaged)");
+  dissipated_[0] = comm->me == 0 ? v[0] : 0.0;
+  dissipated_[1] = comm->me == 0 ? v[1] : 0.0;
+}
+
+// The restart file held dissipated energy of this style under other IDs only:
+// say that this fix counts from zero and that state is not continued.
+void FixDampingCundall::post_create() {
+  if (recent_restart) return;
+  const std::string other = soilbag::restart_style_under_id(lmp, this);
+  const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
+  if (comm->me != 0 || (ids.empty() && other.empty())) return;
+  std::string text = std::string("Fix damping/cundall ") + id + ": ";
+  if (!other.empty())
+    text += "the restart file holds the state of a fix " + other + " with this ID, not of a fix damping/cundall; ";
+  if (!ids.empty())
+    text += "the restart file holds the dissipated energy of fix damping/cundall " + soilbag::quoted_list(ids) +
+            ", none for '" + id + "'; ";
+  text += "f_" + std::string(id) + " counts the dissipated energy from zero (use the same fix ID to continue it)";
+  error->warning(FLERR, text.c_str());
 }
 
 double FixDampingCundall::memory_usage() { return static_cast<double>(nmax_) * sizeof(double); }

@@ -30,6 +30,7 @@ class FixDampingCundall : public Fix {
   double compute_vector(int);
   void write_restart(FILE *);
   void restart(char *);
+  void post_create();
   double memory_usage();
 
  private:
@@ -47,6 +48,7 @@ class FixDampingCundall : public Fix {
   void damp(bool in_setup);
 
   void check_fix_order();
+  void check_overlap();
   [[noreturn]] void fail(const std::string &msg);
 };
 

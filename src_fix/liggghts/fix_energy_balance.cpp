@@ -19,6 +19,7 @@
 #include <mpi.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -33,6 +34,8 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "pair_gran.h"
+#include "restart_check.h"
+#include "restart_record.h"
 #include "style_args.h"
 #include "update.h"
 
@@ -43,6 +46,18 @@ namespace core = soilbag::core;
 namespace {
 const char *const kStyle = "energy/balance";
 constexpr int kVectorSize = 11;
+constexpr int kRecordVersion = 1;  // restart record: the accumulated terms, the walls they were booked for
+
+// 32-bit FNV-1a hash of the wall IDs in order (identifies the walls whose work a record holds).
+double walls_hash(const std::vector<std::string> &ids) {
+  std::uint32_t h = 2166136261u;
+  for (const std::string &id : ids)
+    for (size_t k = 0; k <= id.size(); ++k) {  // with the terminating zero: ("ab","c") != ("a","bc")
+      h ^= static_cast<unsigned char>(id.c_str()[k]);
+      h *= 16777619u;
+    }
+  return static_cast<double>(h);
+}
 }  // namespace
 
 FixEnergyBalance::FixEnergyBalance(LAMMPS *lmp, int narg, char **arg)
@@ -55,6 +70,9 @@ FixEnergyBalance::FixEnergyBalance(LAMMPS *lmp, int narg, char **arg)
   while (iarg < narg) {
     if (!std::strcmp(arg[iarg], "wall")) {
       args.need(iarg, narg, 1, "wall", "the ID of a fix wall/servo");
+      for (const std::string &w : wall_ids_)
+        if (w == arg[iarg + 1])
+          fail(std::string("keyword 'wall': fix '") + arg[iarg + 1] + "' is given twice (its work would be booked twice)");
       wall_ids_.push_back(arg[iarg + 1]);
       iarg += 2;
     } else {
@@ -140,7 +158,13 @@ void FixEnergyBalance::read_contact_law() {
       return out;
     }
     for (int i = 1; i <= ntypes_; ++i)
-      for (int j = 1; j <= ntypes_; ++j) out[i * (ntypes_ + 1) + j] = p->compute_array(i - 1, j - 1);
+      for (int j = 1; j <= ntypes_; ++j) {
+        const double v = p->compute_array(i - 1, j - 1);
+        if (!(std::isfinite(v) && v >= 0.0))
+          fail(std::string("fix property/global ") + name + " holds " + soilbag::number_text(v) + " for types " +
+               std::to_string(i) + "-" + std::to_string(j) + " (must be a finite number >= 0)");
+        out[i * (ntypes_ + 1) + j] = v;
+      }
     return out;
   };
   const std::vector<double> kn = table("kn", true), kt = table("kt", true),
@@ -322,18 +346,57 @@ double FixEnergyBalance::compute_vector(int n) {
   }
 }
 
-// Restart: the accumulated terms.  Rank 0 carries the restored totals.
+// Restart: the accumulated terms, and the walls the work was booked for.  Rank
+// 0 carries the restored totals.
 void FixEnergyBalance::write_restart(FILE *fp) {
   double total[kNumAcc];
   MPI_Allreduce(acc_, total, kNumAcc, MPI_DOUBLE, MPI_SUM, world);
   if (comm->me == 0) {
-    const int size = kNumAcc * sizeof(double);
+    std::vector<double> payload(total, total + kNumAcc);
+    payload.push_back(static_cast<double>(wall_ids_.size()));
+    payload.push_back(walls_hash(wall_ids_));
+    const std::vector<double> list = core::pack_record(core::RecordStyle::kEnergyBalance, kRecordVersion, payload);
+    const int size = static_cast<int>(list.size() * sizeof(double));
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(total, sizeof(double), kNumAcc, fp);
+    fwrite(list.data(), sizeof(double), list.size(), fp);
   }
 }
 
 void FixEnergyBalance::restart(char *buf) {
-  const double *list = reinterpret_cast<const double *>(buf);
+  std::vector<double> list;
+  const std::string problem = core::unpack_record(buf, soilbag::restart_bytes(buf), core::RecordStyle::kEnergyBalance,
+                                                  kRecordVersion, list);
+  if (!problem.empty()) fail("the restart file's record of this fix " + problem);
+  bool sound = list.size() == kNumAcc + 2;
+  for (size_t k = 0; sound && k < list.size(); ++k) sound = std::isfinite(list[k]);
+  if (!sound)
+    fail("the restart file's record of this fix holds " + std::to_string(list.size()) +
+         " values that are not the accumulated energy terms (damaged)");
   for (int k = 0; k < kNumAcc; ++k) acc_[k] = comm->me == 0 ? list[k] : 0.0;
+  if (list[kNumAcc] != static_cast<double>(wall_ids_.size()) || list[kNumAcc + 1] != walls_hash(wall_ids_)) {
+    acc_[kWallWork] = 0.0;
+    if (comm->me == 0) {
+      const std::string text = std::string("Fix ") + kStyle + " " + id + ": the restart file's wall work was " +
+                               "booked for other walls than this fix's; the wall work (f_" + id +
+                               "[7]) counts from zero, the dissipation terms continue";
+      error->warning(FLERR, text.c_str());
+    }
+  }
+}
+
+// The restart file held the terms of this style under other IDs only.
+void FixEnergyBalance::post_create() {
+  if (recent_restart) return;
+  const std::string other = soilbag::restart_style_under_id(lmp, this);
+  const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
+  if (comm->me != 0 || (ids.empty() && other.empty())) return;
+  std::string text = std::string("Fix ") + kStyle + " " + id + ": ";
+  if (!other.empty())
+    text += "the restart file holds the state of a fix " + other + " with this ID, not of a fix energy/balance; ";
+  if (!ids.empty())
+    text += "the restart file holds the accumulated terms of fix energy/balance " + soilbag::quoted_list(ids) +
+            ", none for '" + id + "'; ";
+  text += "the dissipation and wall work terms of f_" + std::string(id) +
+          " count from zero (use the same fix ID to continue them)";
+  error->warning(FLERR, text.c_str());
 }

@@ -37,6 +37,7 @@ class FixEnergyBalance : public Fix {
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
+  void post_create() override;
 
  private:
   // accumulated terms (this rank's share)

@@ -83,11 +83,7 @@ bool is_keyword(const char *s) {
 
 constexpr int kMaxDomains = 64;  // bits of the per-atom membership mask
 
-std::string number_text(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
+using soilbag::number_text;  // %g, NaN as "nan"
 
 }  // namespace
 
@@ -102,7 +98,10 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
     fail("expected 'fix ID group stress/region N region-ID [region-ID ...] [keyword value ...]', got " +
          std::to_string(narg - 3) + " argument(s) after the style name");
   long n = 0;
-  if (!soilbag::parse_long(arg[3], n) || n < 1) fail(std::string("N must be a positive integer, got '") + arg[3] + "'");
+  if (soilbag::parse_integer(arg[3], n) == soilbag::Parsed::kNotNumber || n < 1)
+    fail(std::string("N must be a positive integer, got '") + arg[3] + "'");
+  if (soilbag::parse_integer(arg[3], n) != soilbag::Parsed::kOk || n > soilbag::kMaxInt)
+    fail("N must be <= " + std::to_string(soilbag::kMaxInt) + ", got " + arg[3]);
   period_ = static_cast<int>(n);
   sample_every_ = period_;
 
@@ -139,10 +138,16 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
     } else if (!std::strcmp(key, "average")) {
       args.need(iarg, narg, 2, key, "Nevery Nrepeat");
       long e = 0, r = 0;
-      if (!soilbag::parse_long(arg[iarg + 1], e) || e < 1)
+      if (soilbag::parse_integer(arg[iarg + 1], e) == soilbag::Parsed::kNotNumber || e < 1)
         fail(std::string("keyword 'average': Nevery must be a positive integer, got '") + arg[iarg + 1] + "'");
-      if (!soilbag::parse_long(arg[iarg + 2], r) || r < 1)
+      if (soilbag::parse_integer(arg[iarg + 2], r) == soilbag::Parsed::kNotNumber || r < 1)
         fail(std::string("keyword 'average': Nrepeat must be a positive integer, got '") + arg[iarg + 2] + "'");
+      for (int k = 1; k <= 2; ++k) {
+        long v = 0;
+        if (soilbag::parse_integer(arg[iarg + k], v) != soilbag::Parsed::kOk || v > soilbag::kMaxInt)
+          fail(std::string("keyword 'average': ") + (k == 1 ? "Nevery" : "Nrepeat") + " must be <= " +
+               std::to_string(soilbag::kMaxInt) + ", got " + arg[iarg + k]);
+      }
       if (period_ % e)
         fail("keyword 'average': N (" + std::to_string(period_) + ") must be a multiple of Nevery (" +
              std::to_string(e) + ")");
@@ -178,7 +183,7 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
         double vol = 0.0;
         if (!soilbag::parse_double(v, vol) || !(vol > 0.0))
           fail(std::string("keyword 'volume': the volume of region '") + d->region_id +
-               "' must be a number > 0 or v_name, got '" + v + "'");
+               "' must be a finite number > 0 or v_name, got '" + v + "'");
         d->volume_given = vol;
       }
       iarg += 3;
@@ -225,6 +230,9 @@ void FixStressRegion::init() {
       if (!input->variable->equalstyle(d.volume_var_index))
         fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id +
              "' is not an equal-style variable");
+    } else if (d.volume_given > box_volume() * (1.0 + 1e-12)) {
+      fail("keyword 'volume': the volume " + number_text(d.volume_given) + " of region '" + d.region_id +
+           "' is larger than the box's " + number_text(box_volume()) + (domain->dimension == 2 ? " (2D: area x 1 m)" : ""));
     } else if (d.volume_given <= 0.0 && !d.known_shape) {
       fail("region '" + d.region_id + "' (style " + d.region->style +
            (d.region->interior ? "" : ", side out") + (d.region->dynamic_check() ? ", moving or varying" : "") +
@@ -298,6 +306,11 @@ void FixStressRegion::schedule(bigint from) {
 // shape for the particles' overlap is clipped the same way in non-periodic
 // dimensions; in a periodic one a region spanning the whole period is
 // unbounded (a disk reaching across the boundary re-enters on the other side).
+// The box's volume (2D: its area times the unit thickness).
+double FixStressRegion::box_volume() const {
+  return domain->xprd * domain->yprd * (domain->dimension == 2 ? 1.0 : domain->zprd);
+}
+
 void FixStressRegion::classify(Domain &d) {
   Region *r = d.region;
   const bool two_d = domain->dimension == 2;
@@ -316,6 +329,22 @@ void FixStressRegion::classify(Domain &d) {
     olo[k] = domain->periodicity[k] ? (spans ? -inf : d.bb_lo[k]) : vlo[k];
     ohi[k] = domain->periodicity[k] ? (spans ? inf : d.bb_hi[k]) : vhi[k];
   }
+  const char *const axes = "xyz";
+  for (int k = 0; k < (two_d ? 2 : 3); ++k)
+    if (!(vhi[k] > vlo[k]))
+      fail("region '" + d.region_id + "' lies outside the box along " + axes[k] + " (region " +
+           number_text(d.bb_lo[k]) + ".." + number_text(d.bb_hi[k]) + ", box " + number_text(blo[k]) + ".." +
+           number_text(bhi[k]) + "): it holds no particle and its volume would be " + (vhi[k] < vlo[k] ? "negative" : "zero"));
+  // a round shape's volume is that of the whole shape: it must lie inside the
+  // box in the non-periodic dimensions, unless the volume is given
+  const bool volume_given = d.volume_given > 0.0 || !d.volume_var.empty();
+  auto inside_box = [&](int k, double lo, double hi) {
+    if (volume_given || domain->periodicity[k] || (lo >= blo[k] && hi <= bhi[k])) return;
+    fail("region '" + d.region_id + "' (style " + r->style + ") reaches outside the box along " + axes[k] +
+         " (region " + number_text(lo) + ".." + number_text(hi) + ", box " + number_text(blo[k]) + ".." +
+         number_text(bhi[k]) + "): its volume would count space that no particle can fill; give 'volume " +
+         d.region_id + " value' or move the region inside the box");
+  };
   auto reaches_plane = [&](double zlo, double zhi) {
     if (!(zlo <= 0.0 && zhi >= 0.0))
       fail("region '" + d.region_id + "' does not reach the plane z = 0 of the 2D particles");
@@ -395,6 +424,26 @@ void FixStressRegion::classify(Domain &d) {
     }
     d.known_shape = true;
   }
+  if (!d.known_shape) return;
+  switch (s.kind) {
+    case core::Shape::kCircle:
+    case core::Shape::kBall:
+      for (int k = 0; k < (s.kind == core::Shape::kCircle ? 2 : 3); ++k)
+        inside_box(k, s.centre[k] - s.radius, s.centre[k] + s.radius);
+      break;
+    case core::Shape::kCylinder:
+      for (int k = 0; k < 3; ++k)
+        if (k != s.axis) inside_box(k, s.centre[k] - s.radius, s.centre[k] + s.radius);
+      break;
+    case core::Shape::kRectangle:
+      if (style == "cylinder")  // lying in the plane: the strip across its axis is not clipped
+        for (int k = 0; k < 2; ++k) inside_box(k, s.lo[k], s.hi[k]);
+      break;
+    default:
+      break;
+  }
+  if (!(d.shape_volume > 0.0))
+    fail("region '" + d.region_id + "' has volume " + number_text(d.shape_volume) + " inside the box (must be > 0)");
 }
 
 /* ---------------------------------------------------------------------- */
@@ -421,6 +470,10 @@ void FixStressRegion::sample() {
     d.sums.clear();
     if (d.volume_var_index >= 0) {
       d.volume = input->variable->compute_equal(d.volume_var_index);
+      if (!std::isfinite(d.volume))
+        fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id + "' gives " +
+             number_text(d.volume) + " at step " + soilbag::StyleArgs(lmp, "Fix", "stress/region", id).step_text() +
+             " (must be a finite number > 0)");
       if (!(d.volume > 0.0))
         fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id + "' gives " +
              number_text(d.volume) + ", must be > 0");

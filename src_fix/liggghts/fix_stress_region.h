@@ -82,6 +82,7 @@ class FixStressRegion : public Fix {
   void particle_pass();
   bool point_in(const Domain &d, const double *p) const;
   void classify(Domain &d);
+  double box_volume() const;
   [[noreturn]] void fail(const std::string &msg) const;
 };
 

@@ -76,6 +76,12 @@ FixTimestepCritical::FixTimestepCritical(LAMMPS *lmp, int narg, char **arg)
       have_pair_(false), tangential_spring_(false), absolute_damping_(false), ntypes_(atom->ntypes),
       dt_crit_(INFINITY), damping_factor_(1.0), atom_(0), partner_(0), dof_(0), kind_(0), warned_(false), reported_(false) {
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
+  // one scene, one time step: a second fix would set or judge it by its own group
+  for (int k = 0; k < modify->nfix; ++k)
+    if (modify->fix[k] && modify->fix[k] != this && !std::strcmp(modify->fix[k]->style, kStyle))
+      fail(std::string("fix timestep/critical ") + modify->fix[k]->id +
+           " is already defined; one fix timestep/critical per scene (it covers every spring of its group: "
+           "unfix the other, or give one fix the union of the groups)");
   if (!atom->radius_flag || !atom->rmass_flag)
     fail("needs per-atom radius and mass (atom_style granular or sphere)");
   bool warn_given = false, reset_given = false;
@@ -92,9 +98,7 @@ FixTimestepCritical::FixTimestepCritical(LAMMPS *lmp, int narg, char **arg)
       if (!(fraction_ > 0.0 && fraction_ < 1.0)) fail(std::string("keyword 'fraction' must be in (0,1), got ") + v);
     } else if (!std::strcmp(key, "every")) {
       const char *v = value("a number of steps");
-      const long n = args.integer(v, "keyword 'every'");
-      if (n < 0) fail(std::string("keyword 'every' must be >= 0, got ") + v);
-      every_ = static_cast<int>(n);
+      every_ = static_cast<int>(args.integer(v, "keyword 'every'", 0, soilbag::kMaxInt));
     } else if (!std::strcmp(key, "reset")) {
       const char *v = value("'run', 'once' or 'every'");
       if (!std::strcmp(v, "run")) reset_ = kEveryRun;
@@ -200,7 +204,13 @@ void FixTimestepCritical::init() {
         return;
       }
       for (int i = 1; i <= ntypes_; ++i)
-        for (int j = 1; j <= ntypes_; ++j) out[i * (ntypes_ + 1) + j] = p->compute_array(i - 1, j - 1);
+        for (int j = 1; j <= ntypes_; ++j) {
+          const double v = p->compute_array(i - 1, j - 1);
+          if (!(std::isfinite(v) && v >= 0.0))
+            fail("fix property/global " + name + " holds " + soilbag::number_text(v) + " for types " +
+                 std::to_string(i) + "-" + std::to_string(j) + " (must be a finite number >= 0)");
+          out[i * (ntypes_ + 1) + j] = v;
+        }
     };
     table("kn", true, kn_);
     table("kt", tangential_spring_, kt_);
@@ -223,7 +233,9 @@ void FixTimestepCritical::init() {
   }
   int bad = 0, any = 0;
   for (int i = 0; i < atom->nlocal; ++i)
-    if ((atom->mask[i] & groupbit) && !(atom->radius[i] > 0.0 && atom->rmass[i] > 0.0)) bad = 1;
+    if ((atom->mask[i] & groupbit) && !(atom->radius[i] > 0.0 && atom->rmass[i] > 0.0 &&
+                                        std::isfinite(atom->radius[i]) && std::isfinite(atom->rmass[i])))
+      bad = 1;
   MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, world);
   if (any) fail("every particle of the group needs radius > 0 and mass > 0");
 }

@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <cstring>
 #include <sstream>
+#include <vector>
 
 #include "atom.h"
 #include "comm.h"
@@ -31,6 +32,8 @@
 #include "modify.h"
 #include "neighbor.h"
 #include "output.h"
+#include "restart_check.h"
+#include "restart_record.h"
 #include "style_args.h"
 #include "update.h"
 #include "variable.h"
@@ -47,13 +50,11 @@ const char *const kUsage =
     "[type T ...] motion [keywords]'";
 constexpr int kNumOutputs = 11;
 constexpr int kLocalColumns = 10;  // tag, particle centre (3), contact point (3), force on the particle (3)
-constexpr int kRestartSize = 10;   // doubles of the global restart record
+constexpr int kRestartSize = 10;   // payload doubles of the global restart record
+constexpr int kRecordVersion = 1;  // format of the global and per-atom restart records
+const char *const kMotionNames[] = {"fixed", "velocity", "position", "servo target", "servo program"};
 
-std::string number_text(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using soilbag::number_text;  // %g, NaN as "nan"
 
 bool is_motion(const char *s) {
   return !std::strcmp(s, "fixed") || !std::strcmp(s, "velocity") || !std::strcmp(s, "position") ||
@@ -78,7 +79,8 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), axis_(1), side_(1.0), pos_(0.0), vel_(0.0), vel_step_(-1), motion_(kFixed),
       var_index_(-1), approach_set_(false), area_(0.0), area_from_box_(true),
       lever_rule_(core::LeverArm::kWallPlane), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
-      force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0) {
+      force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0),
+      discard_peratom_(false) {
   for (int k = 0; k < kNumSums; ++k) local_[k] = total_[k] = 0.0;
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
 
@@ -251,9 +253,7 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
       else if (!std::strcmp(val, "wall")) lever_rule_ = core::LeverArm::kWallPlane;
       else fail(std::string("keyword 'contact_point' needs 'mid' or 'wall', got '") + val + "'");
     } else if (!std::strcmp(key, "cycles")) {
-      const long n = args.integer(val, "cycles");
-      if (n < 1) fail(std::string("cycles must be >= 1, got ") + val);
-      prog.cycles = static_cast<int>(n);
+      prog.cycles = static_cast<int>(args.integer(val, "cycles", 1, soilbag::kMaxInt));
     } else if (is_program_keyword(key)) {
       const double v = args.number(val, key);
       if (!std::strcmp(key, "max")) { prog.fmax = v; have_max = true; }
@@ -329,6 +329,12 @@ void FixWallServo::check_servo_speed() const {
 void FixWallServo::reset_dt() { check_servo_speed(); }
 
 void FixWallServo::check_wall_in_box() const {
+  if (!std::isfinite(pos_))
+    fail("the wall position is " + number_text(pos_) + " at step " + soilbag::StyleArgs(lmp, "Fix", kStyle, id).step_text() +
+         (motion_ == kServoTarget || motion_ == kServoProgram
+              ? " (the servo measured a non-finite force: a particle with a non-finite position or velocity "
+                "touches the wall; fix check/finite names it)"
+              : ""));
   const double lo = domain->boxlo[axis_], hi = domain->boxhi[axis_];
   if (pos_ < lo || pos_ > hi)
     fail("the wall at " + number_text(pos_) + " is outside the box [" + number_text(lo) + ", " + number_text(hi) +
@@ -396,11 +402,14 @@ double FixWallServo::stiffness_of(int i, double &kt) const {
 
 /* ---------------------------------------------------------------------- */
 
+// The motion's equal-style variable now; a non-finite value stops the run
+// (every rank evaluates it and gets the same value: a collective error).
 double FixWallServo::evaluate_variable() {
   modify->clearstep_compute();
   const double v = input->variable->compute_equal(var_index_);
   modify->addstep_compute(update->ntimestep + 1);
-  return v;
+  return soilbag::StyleArgs(lmp, "Fix", kStyle, id)
+      .finite_variable(v, var_name_, std::string("motion '") + kMotionNames[motion_] + "'");
 }
 
 void FixWallServo::setup(int) {
@@ -455,6 +464,15 @@ void FixWallServo::step(bool in_setup) {
   if (in_setup || output->next_dump_any == update->ntimestep) fill_local_array();
 }
 
+// A particle of the group whose position is not finite (rank-local error).
+void FixWallServo::non_finite_position(int i) const {
+  double **x = atom->x;
+  const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
+  args.fail_one("atom ID " + std::to_string(atom->tag[i]) + " (type " + std::to_string(atom->type[i]) +
+                ") has a non-finite position (" + number_text(x[i][0]) + ", " + number_text(x[i][1]) + ", " +
+                number_text(x[i][2]) + ") at step " + args.step_text());
+}
+
 void FixWallServo::build_candidates() {
   // A particle can reach the wall before the next rebuild only if its gap is
   // below the particle travel since this build (at most skin: skin/2 before and
@@ -468,6 +486,7 @@ void FixWallServo::build_candidates() {
   for (int i = 0; i < atom->nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
     const double d = side_ * (x[i][axis_] - pos_);
+    if (!(d > 0.0) && !std::isfinite(d)) non_finite_position(i);
     if (!(d > 0.0))
       soilbag::StyleArgs(lmp, "Fix", kStyle, id)
           .fail_one("atom ID " + std::to_string(atom->tag[i]) + " has its centre at " + number_text(x[i][axis_]) +
@@ -495,6 +514,7 @@ void FixWallServo::compute_contacts(bool in_setup) {
   core::WallContactForce c;
   for (const int i : candidates_) {
     const double d = side_ * (x[i][ax] - pos_);
+    if (!(d > 0.0) && !std::isfinite(d)) non_finite_position(i);
     if (!(d > 0.0))
       soilbag::StyleArgs(lmp, "Fix", kStyle, id)
           .fail_one("atom ID " + std::to_string(atom->tag[i]) + " passed through the wall at " + number_text(pos_) +
@@ -626,34 +646,92 @@ void FixWallServo::fill_local_array() {
 void FixWallServo::write_restart(FILE *fp) {
   if (comm->me != 0) return;
   const core::LoadProgram::State &s = program_.state();
-  const double list[kRestartSize] = {static_cast<double>(axis_), side_, static_cast<double>(motion_), pos_, vel_,
-                                     static_cast<double>(vel_step_), s.preloaded ? 1.0 : 0.0, s.settle, s.t,
-                                     target_};
-  const int size = kRestartSize * sizeof(double);
+  const std::vector<double> list = core::pack_record(
+      core::RecordStyle::kWallServo, kRecordVersion,
+      {static_cast<double>(axis_), side_, static_cast<double>(motion_), pos_, vel_, static_cast<double>(vel_step_),
+       s.preloaded ? 1.0 : 0.0, s.settle, s.t, target_});
+  const int size = static_cast<int>(list.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
-  fwrite(list, sizeof(double), kRestartSize, fp);
+  fwrite(list.data(), sizeof(double), list.size(), fp);
 }
 
+// What continues: everything when axis, side and motion are those of the
+// record; position and tangential histories when only the motion changed (a
+// fixed wall's record holds nothing else); nothing when axis or side changed.
 void FixWallServo::restart(char *buf) {
-  const double *list = reinterpret_cast<const double *>(buf);
-  if (static_cast<int>(list[0]) != axis_ || list[1] != side_ || static_cast<int>(list[2]) != motion_) {
+  std::vector<double> list;
+  const std::string problem =
+      core::unpack_record(buf, soilbag::restart_bytes(buf), core::RecordStyle::kWallServo, kRecordVersion, list);
+  if (!problem.empty()) fail("the restart file's record of this fix " + problem);
+  bool sound = list.size() == static_cast<size_t>(kRestartSize);
+  for (size_t k = 0; sound && k < list.size(); ++k) sound = std::isfinite(list[k]);
+  if (sound) {
+    const double a = list[0], m = list[2];
+    sound = (a == 0.0 || a == 1.0 || a == 2.0) && (list[1] == 1.0 || list[1] == -1.0) && m >= 0.0 &&
+            m <= static_cast<double>(kServoProgram) && m == std::floor(m);
+  }
+  if (!sound)
+    fail("the restart file's record of this fix holds " + std::to_string(list.size()) +
+         " values that are not a wall's state (damaged)");
+  const int axis = static_cast<int>(list[0]), motion = static_cast<int>(list[2]);
+  const double side = list[1];
+  if (axis != axis_ || side != side_) {
+    discard_peratom_ = true;
     if (comm->me == 0) {
-      const std::string text = std::string("Fix wall/servo ") + id +
-                               ": the restart file holds a wall of another axis, side or motion; its state is "
-                               "not restored";
+      const std::string text = std::string("Fix wall/servo ") + id + ": the restart file holds a wall normal to " +
+                               "xyz"[axis] + " with the particles " + (side > 0 ? "above" : "below") +
+                               " it, this fix a wall normal to " + "xyz"[axis_] + " with them " +
+                               (side_ > 0 ? "above" : "below") + ": nothing is restored (the wall starts at " +
+                               number_text(pos_) + " from its command, at rest, the load program from its start, " +
+                               "no tangential contact history)";
       error->warning(FLERR, text.c_str());
     }
     return;
   }
+  if (motion_ == kFixed && motion == kFixed && list[3] != pos_ && comm->me == 0) {
+    const std::string text = std::string("Fix wall/servo ") + id + ": the wall continues at the restart file's " +
+                             "position " + number_text(list[3]) + ", not at its command's " + number_text(pos_);
+    error->warning(FLERR, text.c_str());
+  }
   pos_ = list[3];
+  if (motion != motion_) {
+    if (motion != kFixed && comm->me == 0) {
+      const std::string text = std::string("Fix wall/servo ") + id + ": the restart file holds a wall moved by '" +
+                               kMotionNames[motion] + "', this fix has motion '" + kMotionNames[motion_] +
+                               "': the position " + number_text(pos_) + " and the tangential contact histories " +
+                               "continue; the wall's velocity, the servo's last target and the load program's " +
+                               "state are reset";
+      error->warning(FLERR, text.c_str());
+    }
+    return;
+  }
   vel_ = list[4];
   vel_step_ = static_cast<bigint>(list[5]);
-  core::LoadProgram::State s;
-  s.preloaded = list[6] != 0.0;
-  s.settle = list[7];
-  s.t = list[8];
-  program_.set_state(s);
+  core::LoadProgram::State st;
+  st.preloaded = list[6] != 0.0;
+  st.settle = list[7];
+  st.t = list[8];
+  program_.set_state(st);
   target_ = list[9];
+}
+
+// The restart file held wall/servo state under other IDs only (a renamed or
+// new wall): say what this wall starts from.
+void FixWallServo::post_create() {
+  if (recent_restart) return;
+  const std::string other = soilbag::restart_style_under_id(lmp, this);
+  const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
+  if (comm->me != 0 || (ids.empty() && other.empty())) return;
+  std::string text = std::string("Fix wall/servo ") + id + ": ";
+  if (!other.empty())
+    text += "the restart file holds the state of a fix " + other + " with this ID, not of a fix wall/servo; ";
+  if (!ids.empty())
+    text += "the restart file holds the state of fix wall/servo " + soilbag::quoted_list(ids) + ", none for '" +
+            id + "'; ";
+  text += "this wall starts from its command (at " + number_text(pos_) +
+          ", at rest, the load program from its start, no tangential contact history; use the ID of the "
+          "restart file's wall to continue it)";
+  error->warning(FLERR, text.c_str());
 }
 
 void FixWallServo::grow_arrays(int nmax) {
@@ -678,23 +756,38 @@ int FixWallServo::unpack_exchange(int nlocal, double *buf) {
   return 3;
 }
 
+// Per-atom record: [6, tag, shear x y z, checksum].
 int FixWallServo::pack_restart(int i, double *buf) {
-  buf[0] = 4;
-  for (int k = 0; k < 3; ++k) buf[1 + k] = shear_[i][k];
-  return 4;
+  buf[0] = 6;
+  buf[1] = core::peratom_tag(core::RecordStyle::kWallServo, kRecordVersion);
+  for (int k = 0; k < 3; ++k) buf[2 + k] = shear_[i][k];
+  buf[5] = core::peratom_checksum(buf + 2, 3, static_cast<long>(atom->tag[i]));
+  return 6;
 }
 
 void FixWallServo::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
+  const int store = atom->nextra_store;
   int m = 0;
-  for (int k = 0; k < nth; ++k) m += static_cast<int>(extra[nlocal][m]);
-  ++m;
-  for (int k = 0; k < 3; ++k) shear_[nlocal][k] = extra[nlocal][m++];
+  for (int k = 0; k < nth; ++k) {
+    const double len = m < store ? extra[nlocal][m] : -1.0;
+    if (!(len >= 1.0 && len <= store)) { m = store; break; }
+    m += static_cast<int>(len);
+  }
+  const double *r = m + 6 <= store ? &extra[nlocal][m] : nullptr;
+  const bool sound = r && r[0] == 6.0 && r[1] == core::peratom_tag(core::RecordStyle::kWallServo, kRecordVersion) &&
+                     r[5] == core::peratom_checksum(r + 2, 3, static_cast<long>(atom->tag[nlocal]));
+  if (!sound)
+    soilbag::StyleArgs(lmp, "Fix", kStyle, id)
+        .fail_one("the restart file's per-atom record of atom ID " + std::to_string(atom->tag[nlocal]) +
+                  " is not a wall/servo record of format version " + std::to_string(kRecordVersion) +
+                  " for this atom (damaged or cut short, or written by an older version of the package)");
+  for (int k = 0; k < 3; ++k) shear_[nlocal][k] = discard_peratom_ ? 0.0 : r[2 + k];
 }
 
-int FixWallServo::size_restart(int) { return 4; }
+int FixWallServo::size_restart(int) { return 6; }
 
-int FixWallServo::maxsize_restart() { return 4; }
+int FixWallServo::maxsize_restart() { return 6; }
 
 double FixWallServo::memory_usage() {
   return 3.0 * nmax_ * sizeof(double) + candidates_.capacity() * sizeof(int) +

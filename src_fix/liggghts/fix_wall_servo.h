@@ -38,6 +38,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource, public soilb
 
   void write_restart(FILE *);
   void restart(char *);
+  void post_create();
   void grow_arrays(int);
   void copy_arrays(int, int, int);
   void set_arrays(int);
@@ -121,6 +122,8 @@ class FixWallServo : public Fix, public soilbag::InteractionSource, public soilb
   double **local_array_;
   int local_max_;
 
+  bool discard_peratom_;     // the restart record was of another wall: do not take its tangential histories
+
   void parse_contact(int &iarg, int narg, char **arg);
   void parse_keywords(int iarg, int narg, char **arg);
   void set_gain(const char *key, const char *val);
@@ -130,6 +133,7 @@ class FixWallServo : public Fix, public soilbag::InteractionSource, public soilb
   void reduce();
   double evaluate_variable();
   void check_wall_in_box() const;
+  [[noreturn]] void non_finite_position(int i) const;
   void check_timestep();
   void check_servo_speed() const;
   void fill_local_array();

@@ -484,8 +484,9 @@ def test_setup_errors(tmp_path, ranks, variables, message):
 
 
 def test_error_when_restarted_with_other_chains(tmp_path, ranks):
+    # disks large enough (20 mm) that atoms 2 and 3 are neighbours of a chain
     run("bag_chain_errors.in", tmp_path, np=ranks, write_restart=1, group="all", args="1e8 1e7 chain ids 1 3 open",
-        comm="communicate single cutoff 0.1 vel yes")
+        comm="communicate single cutoff 0.1 vel yes", props="set group all diameter 0.04 density 440")
     res = run("bag_chain_errors_restart.in", tmp_path, np=ranks, check=False, timeout=60)
     assert (P + "the chains differ from those stored in the restart file (1 chain(s), 2 bonds): define the fix with "
                 "the same chains as before the restart") in error_message(res)

@@ -190,7 +190,7 @@ ERRORS = [
     ("0.3 0.3 scale", "Fix damping/cundall d: keyword 'scale' needs 'type ratio' or 'v_name'"),
     ("0.3 0.3 scale 1", "Fix damping/cundall d: keyword 'scale' needs 'type ratio' or 'v_name'"),
     ("0.3 0.3 scale 3 1", "Fix damping/cundall d: keyword 'scale': atom type must be an integer in 1..2, got '3'"),
-    ("0.3 0.3 scale 1 -1", "Fix damping/cundall d: keyword 'scale': ratio for type 1 must be a number >= 0, got '-1'"),
+    ("0.3 0.3 scale 1 -1", "Fix damping/cundall d: keyword 'scale': ratio for type 1 must be a finite number >= 0, got '-1'"),
     ("0.3 0.3 scale 1 4", "Fix damping/cundall d: keyword 'scale': ratio 4 for type 1 makes a damping "
                           "coefficient gamma*ratio >= 1"),
     ("0.3 0.3 scale 1 2 scale v_small", "Fix damping/cundall d: keyword 'scale' cannot mix 'type ratio' and 'v_name'"),

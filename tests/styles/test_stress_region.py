@@ -396,7 +396,7 @@ ERRORS = [
                                        "to measure"),
     ("1 r1 volume r1", "Fix stress/region s: keyword 'volume' needs a region ID and a value (number or v_name)"),
     ("1 r1 volume r2 0.5", "Fix stress/region s: keyword 'volume': region 'r2' is not one of this fix's regions"),
-    ("1 r1 volume r1 -2", "Fix stress/region s: keyword 'volume': the volume of region 'r1' must be a number > 0 "
+    ("1 r1 volume r1 -2", "Fix stress/region s: keyword 'volume': the volume of region 'r1' must be a finite number > 0 "
                           "or v_name, got '-2'"),
     ("1 r1 volume r1 v_", "Fix stress/region s: keyword 'volume' got an empty variable name 'v_'"),
     ("1 r1 volume r1 v_nope", "Fix stress/region s: variable 'nope' for the volume of region 'r1' does not exist"),

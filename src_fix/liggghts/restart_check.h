@@ -1,0 +1,82 @@
+// What a style of the package can learn about the restart file being read, and
+// the bounds of the records the engine hands it.
+//
+// LIGGGHTS 3.8's read_restart keeps the file's fix records (ID, style, global
+// state, per-atom index) in Modify until the first run's Modify::init();
+// Modify::add_fix() then gives a new fix the records that match its ID and
+// style (Fix::restart(), unpack_restart()), sets Fix::recent_restart, and calls
+// Fix::post_create().  So in post_create() a fix can tell whether it was
+// restored, and whether the file held state of its style under other IDs only
+// (state that nothing will continue: an ID typo, a renamed fix).
+#ifndef SOILBAG_RESTART_CHECK_H
+#define SOILBAG_RESTART_CHECK_H
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+#include "fix.h"
+#include "lammps.h"
+#include "modify.h"
+
+namespace soilbag {
+
+/// IDs of the records of `style` in the restart file being read (before the
+/// first run after read_restart; empty otherwise).
+inline std::vector<std::string> restart_ids_of_style(LAMMPS_NS::LAMMPS *lmp, const char *style) {
+  std::vector<std::string> ids;
+  LAMMPS_NS::Modify *modify = lmp->modify;
+  if (!modify->fix_restart_in_progress()) return ids;
+  const int n = modify->n_restart_data_global_style(style);
+  for (int k = 0; k < n; ++k) {
+    const char *id = modify->id_restart_data_global_style(style, k);
+    if (id) ids.push_back(id);
+  }
+  return ids;
+}
+
+/// "'a', 'b'" for a list of IDs.
+inline std::string quoted_list(const std::vector<std::string> &ids) {
+  std::string s;
+  for (const std::string &id : ids) s += (s.empty() ? "'" : ", '") + id + "'";
+  return s;
+}
+
+/// The styles of the package that write restart state.
+inline const std::vector<std::string> &stateful_styles() {
+  static const std::vector<std::string> s = {"bag/chain", "wall/servo", "damping/cundall", "energy/balance"};
+  return s;
+}
+
+/// A package style, other than the fix's own, whose record the restart file
+/// holds under the fix's ID ("" if none): that state is not restored (the
+/// engine restores a record only into a fix of the same ID and style).
+inline std::string restart_style_under_id(LAMMPS_NS::LAMMPS *lmp, const LAMMPS_NS::Fix *fix) {
+  for (const std::string &s : stateful_styles()) {
+    if (s == fix->style) continue;
+    for (const std::string &id : restart_ids_of_style(lmp, s.c_str()))
+      if (id == fix->id) return s;
+  }
+  return "";
+}
+
+/// Bytes the engine allocated for a global record (Modify::read_restart: new
+/// char[n]).  Fix::restart() is not told n, so the allocation's usable size
+/// bounds what may be read (glibc; elsewhere the record's own header is trusted).
+inline std::size_t restart_bytes(const char *buf) {
+#if defined(__GLIBC__)
+  return malloc_usable_size(const_cast<char *>(buf));
+#else
+  (void)buf;
+  return SIZE_MAX;
+#endif
+}
+
+}  // namespace soilbag
+
+#endif
