@@ -32,8 +32,11 @@
 #include <vector>
 
 #include "atom.h"
+#include "comm.h"
 #include "error.h"
 #include "group.h"
+#include "modify.h"
+#include "restart_check.h"
 #include "style_args.h"
 #include "update.h"
 
@@ -78,6 +81,32 @@ FixCheckFinite::FixCheckFinite(LAMMPS *lmp, int narg, char **arg)
 }
 
 int FixCheckFinite::setmask() { return PRE_EXCHANGE | END_OF_STEP; }
+
+// The package's state in the restart file being read (the engine keeps its fix
+// records until the first run): remembered, and at the first run compared with
+// the fixes then defined, so that state no fix continues is not lost silently
+// (a fix of another ID or style says so itself when it is defined; this covers
+// a fix that is not defined at all).
+void FixCheckFinite::post_create() {
+  for (const std::string &s : soilbag::stateful_styles())
+    for (const std::string &rid : soilbag::restart_ids_of_style(lmp, s.c_str())) restart_records_.emplace_back(s, rid);
+}
+
+void FixCheckFinite::init() {
+  if (restart_records_.empty()) return;
+  std::string lost;
+  for (const auto &r : restart_records_) {
+    const int k = modify->find_fix(r.second.c_str());
+    if (k >= 0 && r.first == modify->fix[k]->style) continue;
+    lost += std::string(lost.empty() ? "" : ", ") + "fix " + r.first + " '" + r.second + "'";
+  }
+  restart_records_.clear();  // the engine dropped the records at this first run
+  if (lost.empty() || comm->me != 0) return;
+  const std::string text = std::string("Fix ") + kStyle + " " + id + ": the restart file holds the state of " + lost +
+                           ", and no fix of that style and ID is defined at this first run: that state is not "
+                           "continued (define the fix with the same ID before the first run to continue it)";
+  error->warning(FLERR, text.c_str());
+}
 
 void FixCheckFinite::setup_pre_exchange() {
   int what = kPosition | kVelocity | (spin_ ? kOmega : 0);

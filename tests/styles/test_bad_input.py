@@ -415,6 +415,10 @@ def restart_cases(data: bytes) -> list[Case]:
         warn("restart: fixed wall at another position",
              "Fix wall/servo floor: the wall continues at the restart file's position -0.0598, not at its command's "
              "-0.07", floor_args="y -0.07 above"),
+        warn("restart: a fix not defined again",
+             "Fix check/finite finite: the restart file holds the state of fix damping/cundall 'damp', and no fix of "
+             "that style and ID is defined at this first run: that state is not continued",
+             damp=0),
         warn("restart: another style under the ID",
              "Fix damping/cundall top: the restart file holds the state of a fix wall/servo with this ID, not of a "
              "fix damping/cundall", damp_id="top", top_id="plate", eb_walls="wall floor wall plate"),
@@ -441,3 +445,14 @@ def restart_cases(data: bytes) -> list[Case]:
     ]
 
 
+
+
+def test_restart_read_back_as_written_draws_no_restart_message(tmp_path, restart_file):
+    """The same fixes, IDs, motions and walls: every record is restored and no
+    restart warning is printed (the checks raise no false alarm)."""
+    (tmp_path / "state.restart").write_bytes(restart_file)
+    res = run(RST, tmp_path, np=2, read=1, timeout=120)
+    assert not [w for w in res.warnings() if "restart file holds" in w or "restart file's" in w], res.warnings()
+    restored = {(w[1], w[5]) for w in (line.split() for line in res.output.splitlines()) if w[:1] == ["Resetting"]}
+    ours = {("global", f) for f in ("bag", "floor", "top", "eb", "damp")} | {("per-atom", f) for f in ("bag", "floor", "top")}
+    assert ours <= restored, restored
