@@ -299,6 +299,11 @@ void FixStressRegion::schedule(bigint from) {
   scheduled_ = true;
 }
 
+// The box's volume (2D: its area times the unit thickness).
+double FixStressRegion::box_volume() const {
+  return domain->xprd * domain->yprd * (domain->dimension == 2 ? 1.0 : domain->zprd);
+}
+
 // Region geometry from the region's public data: its bounding box and, for a
 // cylinder, one inside() probe that tells its axis.  Anything else (or a region
 // that moves, varies or is 'side out') is tested point by point.
@@ -306,11 +311,6 @@ void FixStressRegion::schedule(bigint from) {
 // shape for the particles' overlap is clipped the same way in non-periodic
 // dimensions; in a periodic one a region spanning the whole period is
 // unbounded (a disk reaching across the boundary re-enters on the other side).
-// The box's volume (2D: its area times the unit thickness).
-double FixStressRegion::box_volume() const {
-  return domain->xprd * domain->yprd * (domain->dimension == 2 ? 1.0 : domain->zprd);
-}
-
 void FixStressRegion::classify(Domain &d) {
   Region *r = d.region;
   const bool two_d = domain->dimension == 2;
