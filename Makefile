@@ -5,7 +5,8 @@
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
-#            SIZE (stability cases: small or full, default small).
+#            SIZE (stability cases: small or full, default small),
+#            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old").
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -14,6 +15,7 @@ SIZE ?= small
 PYTHON ?=
 CMAKE_ARGS ?=
 RUN_ARGS ?=
+BENCH_ARGS ?=
 
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 export PYTHONDONTWRITEBYTECODE := 1
@@ -26,7 +28,7 @@ py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 all: build
 
 help:
-	@sed -n '1,8p' Makefile
+	@sed -n '1,9p' Makefile
 
 deps:
 	@scripts/ensure-deps
@@ -47,7 +49,7 @@ run: build
 	@"$(py)" -m soilbag.paper --build $(BUILD) --np $(NP) $(RUN_ARGS)
 
 bench: build
-	@"$(py)" bench/run_benchmarks.py --build $(BUILD)
+	@"$(py)" bench/run_benchmarks.py --build $(BUILD) $(BENCH_ARGS)
 
 # the stiff and extreme cases (docs/stability.md); SIZE=full for the paper's sample
 stability: build

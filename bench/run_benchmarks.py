@@ -7,12 +7,18 @@ Markdown summary, printed here and collected in ``runs/bench/summary.md``.
 Ratios are measured inside one engine run (blocks alternating with and without
 the style), so machine speed drifts cancel.
 
-Usage: bench/run_benchmarks.py [--build build] [--only name ...] [--quick]
+With ``--baseline DIR`` the benchmarks that take one (the shipped decks',
+``bench/deck_*``) also run DIR/liggghts-soilbag, alternating with this build
+(A B A B ...), and report both and the loop-time ratios: a before/after
+comparison measured in one session.
+
+Usage: bench/run_benchmarks.py [--build build] [--only name ...] [--quick] [--baseline DIR]
 """
 from __future__ import annotations
 
 import argparse
 import importlib.util
+import inspect
 import platform
 import sys
 import time
@@ -41,6 +47,8 @@ def main() -> int:
     p.add_argument("--build", default=str(ROOT / "build"))
     p.add_argument("--only", nargs="*", default=None)
     p.add_argument("--quick", action="store_true", help="shorter blocks (a smoke run, noisier)")
+    p.add_argument("--baseline", default=None,
+                   help="folder holding another liggghts-soilbag to compare with (deck benchmarks)")
     a = p.parse_args()
     names = sorted(d.name for d in HERE.iterdir() if (d / "bench.py").exists())
     if a.only:
@@ -53,7 +61,10 @@ def main() -> int:
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
         print(f"== {name}", flush=True)
-        text = mod.run(out_root / name, a.build, a.quick)
+        if a.baseline and "baseline" in inspect.signature(mod.run).parameters:
+            text = mod.run(out_root / name, a.build, a.quick, baseline=str(Path(a.baseline).resolve()))
+        else:
+            text = mod.run(out_root / name, a.build, a.quick)
         print(text, flush=True)
         parts.append(text)
     (out_root / "summary.md").write_text("\n".join(parts))
