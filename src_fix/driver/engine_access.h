@@ -8,7 +8,8 @@
 // ([temp.spec.general]/6 in C++20, [temp.explicit]/12 in C++11): the address
 // of a private member is passed as a template argument in an explicit
 // instantiation, and a friend function defined by that instantiation hands
-// it out.  Nothing else in the package touches engine internals this way.
+// it out.  Elsewhere only fix stress/region uses the same rule, to read a
+// region's private displacement (src_fix/liggghts/fix_stress_region.cpp).
 //
 // If a future engine makes these members public (LAMMPS already has a public
 // `Modify::fix_map`), this file shrinks to plain member access.

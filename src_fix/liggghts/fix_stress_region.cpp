@@ -13,6 +13,16 @@
    its velocity-dependent damping forces differ).  One more pair loop per
    sample, over the atoms near a domain, is most of the cost; on other steps
    post_force() returns at once.
+   Regions that move by a translation (`region ... move v_x v_y v_z`, no
+   rotation, fixed shape) keep their shape: on each sample the fix reads the
+   region's current displacement and tests points in the region's own frame
+   (x - d, the region's own inverse transform), so the bounding-box filter,
+   the partial pair loop and the exact overlaps apply to them as to static
+   regions.  Without that a moving domain cost a region test per point of the
+   256-point quadrature of every particle (in the paper's deck: 3.8 ms per
+   sample, sixty pair loops).  Keyword `reference yes` keeps the unoptimised
+   computation (every point by the region's test, every particle by quadrature,
+   the pair loop over all atoms) for the tests to compare with.
    Interactions of the package's own force styles (walls, bonds) come through
    soilbag::InteractionSource.  */
 
@@ -73,7 +83,31 @@ class PairContactSink : public ComputePairGranLocal {
 
 namespace {
 
-const char *const kKeywords[] = {"rule", "average", "pair", "walls", "bonds", "volume"};
+// LIGGGHTS 3.8 keeps a region's displacement and its move/rotate flags private
+// (LAMMPS has them public).  The standard rule that an explicit instantiation
+// may name private members ([temp.spec.general]/6 in C++20) reads them without
+// editing the engine's headers, as src_fix/driver/engine_access.h does for the
+// style registry; only this file does it, and only to read.
+struct RegionMoveTag { using type = int Region::*; friend type member(RegionMoveTag); };
+struct RegionRotateTag { using type = int Region::*; friend type member(RegionRotateTag); };
+struct RegionDxTag { using type = double Region::*; friend type member(RegionDxTag); };
+struct RegionDyTag { using type = double Region::*; friend type member(RegionDyTag); };
+struct RegionDzTag { using type = double Region::*; friend type member(RegionDzTag); };
+template <typename Tag, typename Tag::type Member>
+struct ExposeRegion { friend typename Tag::type member(Tag) { return Member; } };
+template struct ExposeRegion<RegionMoveTag, &Region::moveflag>;
+template struct ExposeRegion<RegionRotateTag, &Region::rotateflag>;
+template struct ExposeRegion<RegionDxTag, &Region::dx>;
+template struct ExposeRegion<RegionDyTag, &Region::dy>;
+template struct ExposeRegion<RegionDzTag, &Region::dz>;
+
+// A region that only translates: moving, not rotating (union and intersect
+// regions cannot move themselves; their dynamic_check() tells a moving part).
+bool translates_only(Region *r) {
+  return r->dynamic_check() && r->*member(RegionMoveTag{}) && !(r->*member(RegionRotateTag{}));
+}
+
+const char *const kKeywords[] = {"rule", "average", "pair", "walls", "bonds", "volume", "reference"};
 
 bool is_keyword(const char *s) {
   for (const char *k : kKeywords)
@@ -95,7 +129,8 @@ std::string number_text(double v) {
 
 FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), rule_(core::StraddleRule::kContactPoint), period_(0), sample_every_(0),
-      repeat_(1), use_pair_(true), use_walls_(true), use_bonds_(true), scheduled_(false), next_output_(0),
+      repeat_(1), use_pair_(true), use_walls_(true), use_bonds_(true), reference_(false), scheduled_(false),
+      next_output_(0),
       next_sample_(0), ncols_(0), pair_(nullptr), sink_(nullptr) {
   const soilbag::StyleArgs args(lmp, "Fix", "stress/region", id);
   if (narg < 5)
@@ -162,6 +197,9 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
     } else if (!std::strcmp(key, "bonds")) {
       use_bonds_ = yes_no(iarg, key);
       iarg += 2;
+    } else if (!std::strcmp(key, "reference")) {
+      reference_ = yes_no(iarg, key);
+      iarg += 2;
     } else if (!std::strcmp(key, "volume")) {
       args.need(iarg, narg, 2, key, "a region ID and a value (number or v_name)");
       Domain *d = nullptr;
@@ -225,9 +263,9 @@ void FixStressRegion::init() {
       if (!input->variable->equalstyle(d.volume_var_index))
         fail("variable '" + d.volume_var + "' for the volume of region '" + d.region_id +
              "' is not an equal-style variable");
-    } else if (d.volume_given <= 0.0 && !d.known_shape) {
-      fail("region '" + d.region_id + "' (style " + d.region->style +
-           (d.region->interior ? "" : ", side out") + (d.region->dynamic_check() ? ", moving or varying" : "") +
+    } else if (d.volume_given <= 0.0 && (!d.known_shape || d.moves)) {
+      fail("region '" + d.region_id + "' (style " + d.region->style + (d.region->interior ? "" : ", side out") +
+           (d.region->dynamic_check() || d.region->varshape ? ", moving or varying" : "") +
            ") has no volume this fix can compute; give it with 'volume " + d.region_id + " value'");
     }
   }
@@ -293,7 +331,10 @@ void FixStressRegion::schedule(bigint from) {
 
 // Region geometry from the region's public data: its bounding box and, for a
 // cylinder, one inside() probe that tells its axis.  Anything else (or a region
-// that moves, varies or is 'side out') is tested point by point.
+// that rotates, varies in shape or is 'side out') is tested point by point.
+// The geometry is in the region's own frame: for a region that translates, a
+// point p is at p - d.shift there (the box, for the clipping, at box - shift);
+// classify() runs again on every sample with the current shift.
 // V uses the extents clipped to the box (so INF and EDGE bounds work).  The
 // shape for the particles' overlap is clipped the same way in non-periodic
 // dimensions; in a periodic one a region spanning the whole period is
@@ -302,11 +343,15 @@ void FixStressRegion::classify(Domain &d) {
   Region *r = d.region;
   const bool two_d = domain->dimension == 2;
   d.known_shape = false;
-  d.prefilter = r->bboxflag && r->interior && !r->dynamic_check();
+  // (a variable radius leaves the extents at the initial one: not a bound)
+  d.moves = translates_only(r);
+  d.prefilter = r->bboxflag && r->interior && !r->varshape && (!r->dynamic_check() || d.moves);
+  if (!d.moves) d.shift[0] = d.shift[1] = d.shift[2] = 0.0;
   if (!d.prefilter) return;
   d.bb_lo[0] = r->extent_xlo; d.bb_lo[1] = r->extent_ylo; d.bb_lo[2] = r->extent_zlo;
   d.bb_hi[0] = r->extent_xhi; d.bb_hi[1] = r->extent_yhi; d.bb_hi[2] = r->extent_zhi;
-  const double *blo = domain->boxlo, *bhi = domain->boxhi;
+  const double blo[3] = {domain->boxlo[0] - d.shift[0], domain->boxlo[1] - d.shift[1], domain->boxlo[2] - d.shift[2]};
+  const double bhi[3] = {domain->boxhi[0] - d.shift[0], domain->boxhi[1] - d.shift[1], domain->boxhi[2] - d.shift[2]};
   const double inf = std::numeric_limits<double>::infinity();
   double vlo[3], vhi[3], olo[3], ohi[3];
   for (int k = 0; k < 3; ++k) {
@@ -407,17 +452,54 @@ void FixStressRegion::post_force(int) {
   if (update->ntimestep == next_sample_) sample();
 }
 
+// The region's own test, after the bounding-box filter in the region's frame
+// (p - shift: the same subtraction as the region's inverse transform, so the
+// filter never rejects a point the region would hold).
 bool FixStressRegion::point_in(const Domain &d, const double *p) const {
-  if (d.prefilter)
-    for (int k = 0; k < 3; ++k)
-      if (p[k] < d.bb_lo[k] || p[k] > d.bb_hi[k]) return false;
+  if (d.prefilter && !reference_)
+    for (int k = 0; k < 3; ++k) {
+      const double q = p[k] - d.shift[k];
+      if (q < d.bb_lo[k] || q > d.bb_hi[k]) return false;
+    }
   return d.region->match(p[0], p[1], p[2]);
+}
+
+// Whether the point p (a centre) is within `margin` of domain d: of its
+// bounding box, and of the circle or ball itself for a round domain (region
+// frame).  Always true for a domain without a bounding box, and in the
+// reference computation.
+bool FixStressRegion::near_domain(const Domain &d, const double *p, double margin) const {
+  if (!d.prefilter || reference_) return true;
+  const int dim = domain->dimension;
+  const double q[3] = {p[0] - d.shift[0], p[1] - d.shift[1], p[2] - d.shift[2]};
+  for (int c = 0; c < dim; ++c)
+    if (q[c] < d.bb_lo[c] - margin || q[c] > d.bb_hi[c] + margin) return false;
+  if (d.known_shape && (d.shape.kind == core::Shape::kCircle || d.shape.kind == core::Shape::kBall)) {
+    double r2 = 0.0;
+    for (int c = 0; c < dim; ++c) r2 += (q[c] - d.shape.centre[c]) * (q[c] - d.shape.centre[c]);
+    return r2 <= (d.shape.radius + margin) * (d.shape.radius + margin);
+  }
+  return true;
+}
+
+// A region that translates: its current displacement (after prematch(), which
+// evaluates the move variables; one match() settles the region's own lazy
+// evaluation of this step, so every later test uses the same values) and its
+// geometry there.
+void FixStressRegion::follow(Domain &d) {
+  Region *r = d.region;
+  r->match(0.0, 0.0, 0.0);
+  d.shift[0] = r->*member(RegionDxTag{});
+  d.shift[1] = r->*member(RegionDyTag{});
+  d.shift[2] = r->*member(RegionDzTag{});
+  classify(d);
 }
 
 void FixStressRegion::sample() {
   const int nd = static_cast<int>(domains_.size());
   for (Domain &d : domains_) {
     d.region->prematch();
+    if (d.moves) follow(d);
     d.sums.clear();
     if (d.volume_var_index >= 0) {
       d.volume = input->variable->compute_equal(d.volume_var_index);
@@ -429,25 +511,37 @@ void FixStressRegion::sample() {
     }
   }
 
-  // Membership of every centre this rank sees (owned and ghost), once per sample.
+  // Membership of every centre this rank sees (owned and ghost), once per
+  // sample, with the cheap geometric filter first: bit k of near_ says the
+  // centre is within m = 2 r_max of domain k (region frame; all bits for a
+  // domain without a filter).  Only such atoms can have a contact, a contact
+  // point or a part of their disk in the domain: the passes below skip the
+  // others, so their work grows with the atoms near the domains.
   const int nall = atom->nlocal + atom->nghost;
   if (static_cast<int>(inside_.size()) < nall) inside_.resize(nall);
+  if (static_cast<int>(near_.size()) < nall) near_.resize(nall);
   double **x = atom->x;
   const double *radius = atom->radius;
   const int *mask = atom->mask;
   double rmax = 0.0;
+  for (int i = 0; i < nall; ++i)
+    if (mask[i] & groupbit) rmax = std::max(rmax, radius[i]);
+  const double m = 2.0 * rmax * std::max(1.0, neighbor->contactDistanceFactor);
   for (int i = 0; i < nall; ++i) {
-    std::uint64_t bits = 0;
+    std::uint64_t bits = 0, close = 0;
     if (mask[i] & groupbit) {
-      for (int k = 0; k < nd; ++k)
+      for (int k = 0; k < nd; ++k) {
+        if (!near_domain(domains_[k], x[i], m)) continue;
+        close |= std::uint64_t(1) << k;
         if (point_in(domains_[k], x[i])) bits |= std::uint64_t(1) << k;
-      rmax = std::max(rmax, radius[i]);
+      }
     }
     inside_[i] = bits;
+    near_[i] = close;
   }
 
   particle_pass();
-  if (use_pair_) pair_pass(rmax);
+  if (use_pair_) pair_pass();
   source_pass();
 
   // One reduction for all domains.
@@ -476,35 +570,20 @@ void FixStressRegion::sample() {
 // One extra force loop of the pair style, without applying forces or
 // touching the contact history (see the file header).  When every domain has
 // a bounding box, the loop runs over the owned atoms within 2 r_max of one
-// (of the circle itself for a round domain): the others hold no contact with a
-// centre or a contact point inside.
-void FixStressRegion::pair_pass(double rmax) {
+// (of the circle itself for a round domain: near_): the others hold no
+// contact with a centre or a contact point inside.  The subset keeps the
+// list's order, so the contacts counted come in the same order as in the
+// full loop (the sums are the same to the last bit).
+void FixStressRegion::pair_pass() {
   NeighList *list = pair_->list;
   int *const all = list->ilist;
   const int inum = list->inum;
-  bool subset = true;
+  bool subset = !reference_;
   for (const Domain &d : domains_) subset = subset && d.prefilter;
   if (subset) {
-    const double m = 2.0 * rmax * std::max(1.0, neighbor->contactDistanceFactor);
-    const int dim = domain->dimension;
-    double **x = atom->x;
     subset_.clear();
-    for (int ii = 0; ii < inum; ++ii) {
-      const double *xi = x[all[ii]];
-      for (const Domain &d : domains_) {
-        bool near = true;
-        for (int c = 0; c < dim && near; ++c) near = xi[c] >= d.bb_lo[c] - m && xi[c] <= d.bb_hi[c] + m;
-        if (near && d.known_shape && (d.shape.kind == core::Shape::kCircle || d.shape.kind == core::Shape::kBall)) {
-          double r2 = 0.0;  // round domains: the distance to the centre, not the box
-          for (int c = 0; c < dim; ++c) r2 += (xi[c] - d.shape.centre[c]) * (xi[c] - d.shape.centre[c]);
-          near = r2 <= (d.shape.radius + m) * (d.shape.radius + m);
-        }
-        if (near) {
-          subset_.push_back(all[ii]);
-          break;
-        }
-      }
-    }
+    for (int ii = 0; ii < inum; ++ii)
+      if (near_[all[ii]]) subset_.push_back(all[ii]);
     subset = static_cast<int>(subset_.size()) < inum;
   }
   ComputePairGranLocal *theirs = pair_->cpl();
@@ -532,6 +611,11 @@ void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, doubl
   if (j >= nlocal && !force->newton_pair && atom->tag[i] > atom->tag[j]) return;
   const int *mask = atom->mask;
   if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+  // domains that may count it: a centre inside, or (contact point within r_i
+  // of x_i) x_i near the domain
+  const bool need_c = rule_ == core::StraddleRule::kContactPoint;
+  const std::uint64_t bi = inside_[i], bj = inside_[j], cand = bi | bj | (need_c ? near_[i] : 0);
+  if (!cand) return;
   const double *xi = atom->x[i], *xj = atom->x[j];
   const double ri = atom->radius[i], rj = atom->radius[j];
   const double d[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
@@ -541,14 +625,14 @@ void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, doubl
   const double arm = dist > 0.0 ? (ri - 0.5 * (ri + rj - dist)) / dist : 0.0;
   const double xc[3] = {xi[0] - arm * d[0], xi[1] - arm * d[1], xi[2] - arm * d[2]};
   const double f[3] = {fx, fy, fz};
-  const bool need_c = rule_ == core::StraddleRule::kContactPoint;
-  const std::uint64_t bi = inside_[i], bj = inside_[j];
+  const std::uint64_t near_i = near_[i];
   for (size_t k = 0; k < domains_.size(); ++k) {
+    if (!((cand >> k) & 1u)) continue;
     Domain &dom = domains_[k];
     core::Membership m;
     m.a = (bi >> k) & 1u;
     m.b = (bj >> k) & 1u;
-    m.c = need_c && point_in(dom, xc);
+    m.c = need_c && ((near_i >> k) & 1u) && point_in(dom, xc);
     if (!m.a && !m.b && !m.c) continue;
     core::add_interaction(dom.sums, rule_, core::InteractionType::kContact, m, xi, xj, xc, f);
   }
@@ -597,16 +681,17 @@ void FixStressRegion::particle_pass() {
   const int dim = domain->dimension;
   double **x = atom->x;
   const double *radius = atom->radius;
-  const int *mask = atom->mask;
-  const std::uint64_t *inside = inside_.data();
+  const std::uint64_t *inside = inside_.data(), *near = near_.data();
   for (size_t k = 0; k < domains_.size(); ++k) {
     Domain &d = domains_[k];
-    const bool box = d.prefilter;
+    const bool box = d.prefilter && !reference_, exact = d.known_shape && !reference_;
     const double lo0 = d.bb_lo[0], lo1 = d.bb_lo[1], lo2 = d.bb_lo[2];
     const double hi0 = d.bb_hi[0], hi1 = d.bb_hi[1], hi2 = d.bb_hi[2];
+    const double s0 = d.shift[0], s1 = d.shift[1], s2 = d.shift[2];
     for (int i = 0; i < nlocal; ++i) {
-      if (!(mask[i] & groupbit)) continue;
-      const double *xi = x[i];
+      if (!((near[i] >> k) & 1u)) continue;  // (not in the group, or too far)
+      const double *p = x[i];
+      const double xi[3] = {p[0] - s0, p[1] - s1, p[2] - s2};  // region frame
       const double r = radius[i];
       const bool centre = (inside[i] >> k) & 1u;
       if (!centre && box &&
@@ -615,10 +700,10 @@ void FixStressRegion::particle_pass() {
         continue;
       const double full = dim == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
       const double part =
-          d.known_shape ? d.shape.particle_overlap(xi, r)
-                        : full * core::particle_fraction_inside(xi, r, dim, [&](double px, double py, double pz) {
-                            return d.region->match(px, py, pz) != 0;
-                          });
+          exact ? d.shape.particle_overlap(xi, r)
+                : full * core::particle_fraction_inside(p, r, dim, [&](double px, double py, double pz) {
+                    return d.region->match(px, py, pz) != 0;
+                  });
       core::add_particle(d.sums, full, part, centre);
     }
   }
@@ -629,6 +714,7 @@ void FixStressRegion::particle_pass() {
 double FixStressRegion::compute_array(int i, int j) { return output_[i * ncols_ + j]; }
 
 double FixStressRegion::memory_usage() {
-  return static_cast<double>(inside_.capacity() * sizeof(std::uint64_t) + subset_.capacity() * sizeof(int) +
+  return static_cast<double>((inside_.capacity() + near_.capacity()) * sizeof(std::uint64_t) +
+                             subset_.capacity() * sizeof(int) +
                              (output_.size() + reduce_.capacity()) * sizeof(double));
 }

@@ -48,7 +48,9 @@ class FixStressRegion : public Fix {
     bool known_shape = false;          // shape holds the region's geometry
     soilbag::core::Shape shape;        // for the particles' overlap (see classify())
     double shape_volume = 0.0;         // V of a known shape
-    bool prefilter = false;            // points outside [bb_lo, bb_hi] are outside the region
+    bool prefilter = false;            // points outside [bb_lo, bb_hi] (region frame) are outside the region
+    bool moves = false;                // the region translates: its frame is shifted by `shift`
+    double shift[3] = {0, 0, 0};       // the region's displacement at the current sample
     double bb_lo[3] = {0, 0, 0}, bb_hi[3] = {0, 0, 0};
     double volume_given = 0.0;         // keyword volume with a number (> 0), else 0
     std::string volume_var;            // keyword volume with v_name
@@ -63,6 +65,7 @@ class FixStressRegion : public Fix {
   int period_;                          // N: output every N steps
   int sample_every_, repeat_;           // keyword average: Nevery, Nrepeat
   bool use_pair_, use_walls_, use_bonds_;
+  bool reference_;                      // keyword reference: the unoptimised computation (tests)
   bool scheduled_;
   bigint next_output_, next_sample_;
   int ncols_;
@@ -72,16 +75,19 @@ class FixStressRegion : public Fix {
   class PairContactSink *sink_;
   std::vector<soilbag::InteractionSource *> sources_;
   std::vector<std::uint64_t> inside_;   // per local+ghost atom: bit k = centre inside domain k
+  std::vector<std::uint64_t> near_;     // per local+ghost atom of the group: bit k = centre near domain k
   std::vector<double> reduce_;          // MPI buffers of the sums
   std::vector<int> subset_;             // owned atoms near a domain (pair pass)
 
   void schedule(bigint from);
   void sample();
-  void pair_pass(double rmax);
+  void pair_pass();
   void source_pass();
   void particle_pass();
   bool point_in(const Domain &d, const double *p) const;
+  bool near_domain(const Domain &d, const double *p, double margin) const;
   void classify(Domain &d);
+  void follow(Domain &d);
   [[noreturn]] void fail(const std::string &msg) const;
 };
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import DECKS, error_message, run
-from soilbag.readers import read_table, read_thermo
+from soilbag.readers import read_dump, read_table, read_thermo
 from stress_helpers import COLUMNS_2D, read_spec, write_spec
 
 KN = 1e6
@@ -493,3 +493,136 @@ def test_example_deck_writes_its_documented_columns(tmp_path):
                        "fa[-]")]
     assert list(d) == ["step"] + names + ["plate[Pa]"]
     assert np.all(d["whole_syy[Pa]"][1:] > 0) and d["whole_syy[Pa]"][-1] < d["plate[Pa]"][-1]
+
+
+# --- moving domains: the optimised passes against the reference computation --------
+
+MOVING = """
+variable mx equal 0.03*sin(2*PI*step/4000)
+variable my equal 0.02*step/6000
+variable th equal step*2e-4
+variable rad equal 0.02+0.01*step/6000
+variable vvar equal PI*v_rad*v_rad
+region mmid sphere 0.1 0.04 0 0.03 move v_mx v_my NULL
+region mblk block 0.02 0.08 0.01 0.06 -1 1 move v_mx v_my NULL
+region mcyl cylinder z 0.15 0.05 0.025 INF INF move v_mx NULL NULL
+region mrot block 0.06 0.14 0.02 0.07 -1 1 rotate v_th 0.1 0.045 0 0 0 1
+region mvar cylinder z 0.1 0.05 v_rad INF INF
+variable vols string "volume mmid 0.0028274333882308138 volume mblk 0.003 volume mcyl 0.0019634954084936207 volume mrot 0.004 volume mvar v_vvar"
+fix fast all stress/region ${every} mmid mblk mcyl mrot mvar rule ${rule} ${vols}
+fix slow all stress/region ${every} mmid mblk mcyl mrot mvar rule ${rule} ${vols} reference yes
+include fast.in
+include slow.in
+dump pos all custom ${every} pos.dump id x y radius
+dump_modify pos format "%d %.17g %.17g %.17g"
+"""
+MOVING_REGIONS = ["mmid", "mblk", "mcyl", "mrot", "mvar"]
+
+
+def disk_rectangle_area(cx, cy, r, xlo, xhi, ylo, yhi, n=48):
+    """Area of a disk inside a rectangle, independent of the fix's closed form:
+    the chord length clipped to [xlo, xhi] integrated over y = cy - r cos(phi)
+    (dy = r sin(phi) dphi) by Gauss-Legendre between the angles where the
+    integrand has a kink (the rectangle's edges), so each piece is smooth."""
+    a, b = max(ylo, cy - r), min(yhi, cy + r)
+    if a >= b:
+        return 0.0
+    def angle(y):
+        return math.acos(min(1.0, max(-1.0, (cy - y) / r)))
+    cuts = {angle(a), angle(b)}
+    for xe in (xlo, xhi):
+        if abs(xe - cx) < r:
+            s = math.asin(abs(xe - cx) / r)
+            cuts.update(p for p in (s, math.pi - s) if angle(a) < p < angle(b))
+    cuts = sorted(cuts)
+    t, w = np.polynomial.legendre.leggauss(n)
+    total = 0.0
+    for p0, p1 in zip(cuts, cuts[1:]):
+        phi = 0.5 * (p1 - p0) * t + 0.5 * (p0 + p1)
+        half = r * np.sin(phi)
+        chord = np.clip(np.minimum(cx + half, xhi) - np.maximum(cx - half, xlo), 0.0, None)
+        total += 0.5 * (p1 - p0) * float(np.sum(w * chord * r * np.sin(phi)))
+    return total
+
+
+def disk_disk_area(d, r, R):
+    """Lens area of two disks of radii r, R at centre distance d."""
+    if d >= r + R:
+        return 0.0
+    if d <= abs(R - r):
+        return math.pi * min(r, R) ** 2
+    a = r * r * math.acos((d * d + r * r - R * R) / (2 * d * r))
+    b = R * R * math.acos((d * d + R * R - r * r) / (2 * d * R))
+    return a + b - 0.5 * math.sqrt((-d + r + R) * (d + r - R) * (d - r + R) * (d + r + R))
+
+
+@pytest.mark.parametrize("rule", ["contact", "centres", "pfc"])
+def test_moving_domains_equal_the_reference_computation(tmp_path, ranks, rule):
+    """Domains that translate (move v_x v_y), rotate and grow (variable radius)
+    over a settling packing.  The optimised passes (bounding-box filter in the
+    region's moving frame, the pair loop over the atoms near a domain, exact
+    overlaps of the moved circle and block) against `reference yes` (every
+    point by the region's own test, every particle by quadrature, the full pair
+    loop) in the same run: every stress, count, coordination and fabric column
+    to the last bit, the solid fraction to the quadrature's error; the moved
+    shapes' solid fraction and centre counts also from the dumped positions by
+    an independent integration.  The rotating and growing domains keep the
+    point-by-point path: there both computations agree in every column."""
+    write_spec(tmp_path, MOVING_REGIONS, fix="fast", file="fast.txt", name="fast.in")
+    write_spec(tmp_path, MOVING_REGIONS, fix="slow", file="slow.txt", name="slow.in")
+    (tmp_path / "moving.in").write_text(MOVING)
+    run("stress_packing.in", tmp_path, np=ranks, rule=rule, spec=tmp_path / "moving.in")
+    fast, slow = read_spec(tmp_path / "fast.txt"), read_spec(tmp_path / "slow.txt")
+    assert np.array_equal(fast["step"], slow["step"]) and len(fast["step"]) >= 12
+    exact_cols = [c for c in COLUMNS_2D if c != "solid" and not (rule == "pfc" and c in COLUMNS_2D[:9])]
+    for region in MOVING_REGIONS:
+        for c in exact_cols:
+            assert np.array_equal(fast[f"{region}_{c}"], slow[f"{region}_{c}"]), (region, c)
+    for region in ("mrot", "mvar"):          # point by point in both
+        assert np.array_equal(fast[f"{region}_solid"], slow[f"{region}_solid"]), region
+    worst = 0.0
+    for region in ("mmid", "mblk", "mcyl"):  # exact against 256-point quadrature
+        f, s = fast[f"{region}_solid"], slow[f"{region}_solid"]
+        worst = max(worst, float(np.max(np.abs(f - s))))
+        assert np.all(np.abs(f - s) <= 0.01 * np.maximum(f, 0.05)), region
+        if rule == "pfc":                    # the stresses scale with the solid fraction
+            for c in COLUMNS_2D[:9]:
+                if c == "theta":
+                    assert np.allclose(fast[f"{region}_{c}"], slow[f"{region}_{c}"], atol=1e-9), (region, c)
+                    continue
+                np.testing.assert_allclose(fast[f"{region}_{c}"] * s, slow[f"{region}_{c}"] * f,
+                                           rtol=1e-12, atol=1e-9 * np.abs(slow[f"{region}_sxx"]).max())
+    # independent: the moved circle and block from the dumped positions
+    frames = {fr.step: fr for fr in read_dump(tmp_path / "pos.dump")}
+    checked = 0
+    for k, step in enumerate(fast["step"]):
+        fr = frames.get(int(step))
+        if fr is None:
+            continue
+        x, y, r = fr["x"], fr["y"], fr["radius"]
+        mx, my = 0.03 * math.sin(2 * math.pi * step / 4000), 0.02 * step / 6000
+        cx, cy = 0.1 + mx, 0.04 + my
+        dist = np.hypot(x - cx, y - cy)
+        area = sum(disk_disk_area(d, ri, 0.03) for d, ri in zip(dist, r))
+        assert fast["mmid_solid"][k] == pytest.approx(area / (math.pi * 0.03 ** 2), rel=1e-9, abs=1e-12)
+        assert fast["mmid_particles"][k] == np.count_nonzero(dist <= 0.03)
+        # (the block clipped to the box, x >= 0, as the doc page says: it moves across the left wall)
+        area = sum(disk_rectangle_area(xi, yi, ri, max(0.02 + mx, 0.0), 0.08 + mx, 0.01 + my, 0.06 + my)
+                   for xi, yi, ri in zip(x, y, r))
+        assert fast["mblk_solid"][k] == pytest.approx(area / 0.003, rel=1e-10, abs=1e-12)
+        checked += 1
+    assert checked >= 12
+    assert fast["mmid_contacts"].max() > 10 and fast["mblk_particles"].max() > 10
+    print(f"rule {rule}: {len(fast['step'])} outputs equal to the reference; solid fraction exact vs quadrature "
+          f"within {worst:.1e}; moved shapes checked from the positions at {checked} outputs")
+
+
+def test_a_region_of_variable_size_needs_a_volume(tmp_path):
+    """A cylinder of variable radius: its bounding box is the initial one, so
+    the fix can neither filter by it nor compute V; it says so."""
+    (tmp_path / "frag.in").write_text("variable rad equal 0.02+1e-6*step\n"
+                                      "region mvar cylinder z 0.1 0.05 v_rad INF INF\n"
+                                      "fix bad all stress/region 100 mvar\n")
+    res = run("stress_packing.in", tmp_path, spec=tmp_path / "frag.in", steps=100, check=False, timeout=60)
+    assert ("Fix stress/region bad: region 'mvar' (style cylinder, moving or varying) has no volume this fix can "
+            "compute; give it with 'volume mvar value'") in error_message(res)
