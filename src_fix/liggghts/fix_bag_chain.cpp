@@ -647,6 +647,10 @@ void FixBagChain::rebuild_work() {
     w.slot_i = slot_i;
     w.slot_j = slot_j;
     w.bond = static_cast<int>(b);
+    // the owned copies of the state are identical: the loop reads one, writes both
+    w.state = slot_i >= 0 ? slots_[i] + slot_i * kSlot : slots_[j] + slot_j * kSlot;
+    w.twin = (slot_i >= 0 && slot_j >= 0) ? slots_[j] + slot_j * kSlot : nullptr;
+    w.r0 = r0_[b];
     work_.push_back(w);
   }
   int owned_all = 0, missing_all = 0;
@@ -704,31 +708,35 @@ void FixBagChain::bond_loop(double dt) {
                    atom->torque[last] != torque + 3 * last))
     error->one(FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
-  const bool damped = law_.beta > 0.0;
+  // Local copies: the loop's stores (forces, state, work) cannot alias them, so
+  // the compiler keeps the law in registers instead of reloading it per bond.
+  const core::BondLaw law = law_;
+  const double lambda = lambda_, thickness = thickness_;
+  const bool damped = law.beta > 0.0, periodic = periodic_;
   const double c_inertia = inertia_factor(ThreeD);
   for (Work &w : work_) {
     const int i = w.i, j = w.j;
     // the owned copies of the state are identical: read one, write both
-    double *s = w.slot_i >= 0 ? slots_[i] + w.slot_i * kSlot : slots_[j] + w.slot_j * kSlot;
-    double *twin = (w.slot_i >= 0 && w.slot_j >= 0) ? slots_[j] + w.slot_j * kSlot : nullptr;
-    w.flags = 0;
+    // (slot addresses cached by rebuild_work: per-atom arrays move only when atoms do)
+    double *s = w.state;
+    double *twin = w.twin;
     if (s[kBrokenFlag] != 0.0) {
       w.flags = kFlagBroken;
       w.tension = w.shear = w.moment = w.twist = w.f[0] = w.f[1] = w.f[2] = 0.0;
       continue;
     }
     const double ra = radius[i], rb = radius[j];
-    const core::BondSection sec = ThreeD ? core::bond_section_3d(ra, rb, lambda_)
-                                         : core::bond_section_2d(ra, rb, lambda_, thickness_);
-    core::BondDashpots dp;
-    if (damped)
-      dp = core::bond_dashpots(law_, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
-                               c_inertia * rmass[j] * rb * rb);
+    const core::BondSection sec = ThreeD ? core::bond_section_3d(ra, rb, lambda)
+                                         : core::bond_section_2d(ra, rb, lambda, thickness);
     const double *xi = x + 3 * i, *xj = x + 3 * j, *vi = v + 3 * i, *vj = v + 3 * j;
     const double *wi = omega + 3 * i, *wj = omega + 3 * j;
     double *fi = f + 3 * i, *fj = f + 3 * j, *ti = torque + 3 * i, *tj = torque + 3 * j;
     core::BondReport rep;
     if (ThreeD) {
+      core::BondDashpots dp;
+      if (damped)
+        dp = core::bond_dashpots(law, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
+                                 c_inertia * rmass[j] * rb * rb);
       core::BondMotion3D q;
       for (int k = 0; k < 3; ++k) {
         q.d[k] = xj[k] - xi[k];
@@ -741,7 +749,7 @@ void FixBagChain::bond_loop(double dt) {
       q.rb = rb;
       core::BondState3D st;
       for (int k = 0; k < 3; ++k) st.fs[k] = s[kShear3D + k], st.m[k] = s[kMoment3D + k], st.n[k] = s[kDir3D + k];
-      const core::BondForce3D out = core::bond_step_3d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
+      const core::BondForce3D out = core::bond_step_3d(law, sec, w.r0, q, dt, damped ? &dp : nullptr, st);
       for (int k = 0; k < 3; ++k) s[kShear3D + k] = st.fs[k], s[kMoment3D + k] = st.m[k], s[kDir3D + k] = st.n[k];
       rep = out.report;
       s[kBrokenFlag] = rep.broke ? 1.0 : 0.0;
@@ -756,7 +764,7 @@ void FixBagChain::bond_loop(double dt) {
       core::BondMotion2D q;
       q.dx = xj[0] - xi[0];
       q.dy = xj[1] - xi[1];
-      if (periodic_) {
+      if (periodic) {
         double d[3] = {q.dx, q.dy, 0.0};
         domain->minimum_image(d);
         q.dx = d[0];
@@ -769,13 +777,25 @@ void FixBagChain::bond_loop(double dt) {
       q.ra = ra;
       q.rb = rb;
       core::BondState2D st{s[kShear2D], s[kMoment2D]};
-      const core::BondForce2D out = core::bond_step_2d(law_, sec, r0_[w.bond], q, dt, damped ? &dp : nullptr, st);
+      core::BondForce2D out;
+      core::bond_elastic_2d(law, sec, w.r0, q, dt, st, out);
+      if (damped) {
+        const core::BondDashpots dp = core::bond_dashpots(law, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
+                                                          c_inertia * rmass[j] * rb * rb);
+        core::bond_damping_2d(law, dp, q, out);
+      }
       rep = out.report;
-      s[kBrokenFlag] = rep.broke ? 1.0 : 0.0;
+      const double broken = rep.broke ? 1.0 : 0.0;
+      s[kBrokenFlag] = broken;
       s[kLastLength] = rep.length;
       s[kShear2D] = st.fs;
       s[kMoment2D] = st.m;
-      if (twin) std::copy(s + kBrokenFlag, s + kMoment2D + 1, twin + kBrokenFlag);
+      if (twin) {  // (four stores, not a call to memmove)
+        twin[kBrokenFlag] = broken;
+        twin[kLastLength] = rep.length;
+        twin[kShear2D] = st.fs;
+        twin[kMoment2D] = st.m;
+      }
       w.f[0] = out.fx;
       w.f[1] = out.fy;
       w.f[2] = 0.0;
@@ -1022,7 +1042,14 @@ void *FixBagChain::extract(const char *name, int &dim) {
 // [number of slots, slot data ...].
 
 void FixBagChain::grow_arrays(int nmax) {
+  double *const before = slots_ ? slots_[0] : nullptr;
   memory->grow(slots_, nmax, kPerAtom, "bag/chain:slots");
+  if (slots_[0] != before) {  // moved: the work list's state addresses follow (local, no collective)
+    for (Work &w : work_) {
+      w.state = w.slot_i >= 0 ? slots_[w.i] + w.slot_i * kSlot : slots_[w.j] + w.slot_j * kSlot;
+      w.twin = (w.slot_i >= 0 && w.slot_j >= 0) ? slots_[w.j] + w.slot_j * kSlot : nullptr;
+    }
+  }
   for (int i = slots_nmax_; i < nmax; ++i) set_arrays(i);
   slots_nmax_ = nmax;
 }

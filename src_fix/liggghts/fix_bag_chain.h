@@ -83,6 +83,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   // its partner j (owned or ghost), their state slots (-1 for a ghost), last result.
   struct Work {
     int i, j, slot_i, slot_j, bond;
+    double *state, *twin;  // the slot the loop reads and writes, its owned copy (or null); valid as i, j
+    double r0;             // reference length
     double f[3];
     double tension, shear, moment, twist;
     int flags;  // kFlagSlack, kFlagBroken

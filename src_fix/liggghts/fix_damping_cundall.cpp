@@ -11,6 +11,9 @@
 
 #include <cstring>
 #include <type_traits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "atom.h"
 #include "comm.h"
@@ -39,6 +42,74 @@ bool adds_no_force(const char *style) {
     if (!std::strcmp(style, p)) return true;
   return false;
 }
+
+#if defined(__SSE2__)
+// The 2D sweep (the decks' case) with the two translational DOFs of an atom in
+// one SSE2 register: half the instructions of the scalar loop.  Every
+// operation is the scalar one's, in the same order per DOF (the force
+// (-gamma |F|) sign0(v) added to F; the energy sums fv -= fd v, fk -= (fd h) F'
+// booked x then y, atom after atom), so forces and sums are the same to the
+// last bit.  kAll: the group is all (no mask test); kUniform: one scale for
+// every type; kEnergy: book the energy terms.
+struct Sweep2D {
+  double *f, *torque;
+  const double *v, *omega, *rmass, *radius, *scale;
+  const int *mask, *type;
+  int groupbit, nlocal;
+  double gamma_lin, gamma_ang, dtf;
+};
+
+template <bool kAll, bool kUniform, bool kEnergy>
+void sweep_2d(const Sweep2D &a, soilbag::core::DampingSums &trans, soilbag::core::DampingSums &rot) {
+  const __m128d absmask = _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL));
+  const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd();
+  double fvt = trans.fv, fkt = trans.fk, fvr = rot.fv, fkr = rot.fk;
+  // locals: the stores into f and torque cannot alias them
+  double *__restrict const f = a.f, *__restrict const torque = a.torque;
+  const double *__restrict const v = a.v, *__restrict const omega = a.omega, *__restrict const rmass = a.rmass,
+                               *__restrict const radius = a.radius, *__restrict const scale = a.scale;
+  const int *__restrict const mask = a.mask, *__restrict const type = a.type;
+  const int groupbit = a.groupbit, nlocal = a.nlocal;
+  const double gamma_lin = a.gamma_lin, gamma_ang = a.gamma_ang, dtf = a.dtf;
+  const double gl0 = gamma_lin * scale[1], ga0 = gamma_ang * scale[1];
+  const double inv_inertia = 2.0;  // 1/0.5: disk
+  for (int i = 0; i < nlocal; ++i) {
+    if (!kAll && !(mask[i] & groupbit)) continue;
+    double gl = gl0, ga = ga0;
+    if (!kUniform) {
+      const double sc = scale[type[i]];
+      gl = gamma_lin * sc;
+      ga = gamma_ang * sc;
+    }
+    double *fi = f + 3 * i, *ti = torque + 3 * i;
+    const __m128d F = _mm_loadu_pd(fi), V = _mm_loadu_pd(v + 3 * i);
+    const __m128d s0 = _mm_sub_pd(_mm_and_pd(_mm_cmpgt_pd(V, zero), one), _mm_and_pd(_mm_cmplt_pd(V, zero), one));
+    const __m128d fd = _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(-gl), _mm_and_pd(F, absmask)), s0);
+    const __m128d Fn = _mm_add_pd(F, fd);
+    _mm_storeu_pd(fi, Fn);
+    const double w = omega[3 * i + 2];
+    if (!kEnergy) {
+      soilbag::core::cundall_damp_dof(ti[2], w, ga);
+      continue;
+    }
+    const double r2 = radius[i] * radius[i];
+    const double q = dtf / (rmass[i] * r2);
+    const double hm = q * r2, hi = q * inv_inertia;
+    const __m128d pv = _mm_mul_pd(fd, V);
+    const __m128d pk = _mm_mul_pd(_mm_mul_pd(fd, _mm_set1_pd(hm)), Fn);
+    fvt = (fvt - _mm_cvtsd_f64(pv)) - _mm_cvtsd_f64(_mm_unpackhi_pd(pv, pv));
+    fkt = (fkt - _mm_cvtsd_f64(pk)) - _mm_cvtsd_f64(_mm_unpackhi_pd(pk, pk));
+    const double fdr = soilbag::core::cundall_damping_force(ti[2], w, ga);
+    ti[2] += fdr;
+    fvr -= fdr * w;
+    fkr -= fdr * hi * ti[2];
+  }
+  trans.fv = fvt;
+  trans.fk = fkt;
+  rot.fv = fvr;
+  rot.fk = fkr;
+}
+#endif
 
 }  // namespace
 
@@ -223,6 +294,23 @@ void FixDampingCundall::damp(bool in_setup) {
   }
 
   soilbag::core::DampingSums trans, rot;
+  bool swept = false;
+#if defined(__SSE2__)
+  if (two_d && !per_atom) {
+    const Sweep2D a{f, torque, v, omega, rmass, radius, scale, mask, type, groupbit, nlocal,
+                    gamma_lin_, gamma_ang_, dtf};
+    bool uniform = true;
+    for (int t = 2; t <= atom->ntypes; ++t) uniform = uniform && scale[t] == scale[1];
+    const bool all = igroup == 0;  // group all: every atom
+    using Fn = void (*)(const Sweep2D &, soilbag::core::DampingSums &, soilbag::core::DampingSums &);
+    static const Fn kernels[8] = {sweep_2d<false, false, false>, sweep_2d<false, false, true>,
+                                  sweep_2d<false, true, false>,  sweep_2d<false, true, true>,
+                                  sweep_2d<true, false, false>,  sweep_2d<true, false, true>,
+                                  sweep_2d<true, true, false>,   sweep_2d<true, true, true>};
+    kernels[4 * all + 2 * uniform + track_energy_](a, trans, rot);
+    swept = true;
+  }
+#endif
   // One loop body, instantiated per dimension and per kind of scale factor so
   // the hot loop carries no invariant branches.
   auto sweep = [&](auto dim_tag, auto per_atom_tag, auto energy_tag) {
@@ -260,12 +348,17 @@ void FixDampingCundall::damp(bool in_setup) {
   using Yes = std::true_type;
   using No = std::false_type;
   if (!track_energy_) {
+    if (swept) return;
     if (two_d) per_atom ? sweep(Yes{}, Yes{}, No{}) : sweep(Yes{}, No{}, No{});
     else per_atom ? sweep(No{}, Yes{}, No{}) : sweep(No{}, No{}, No{});
     return;
   }
-  if (two_d) per_atom ? sweep(Yes{}, Yes{}, Yes{}) : sweep(Yes{}, No{}, Yes{});
-  else per_atom ? sweep(No{}, Yes{}, Yes{}) : sweep(No{}, No{}, Yes{});
+  if (swept) {
+  } else if (two_d) {
+    per_atom ? sweep(Yes{}, Yes{}, Yes{}) : sweep(Yes{}, No{}, Yes{});
+  } else {
+    per_atom ? sweep(No{}, Yes{}, Yes{}) : sweep(No{}, No{}, Yes{});
+  }
 
   const soilbag::core::DampedWork wt = soilbag::core::damped_work(trans, dt, in_setup);
   const soilbag::core::DampedWork wr = soilbag::core::damped_work(rot, dt, in_setup);
