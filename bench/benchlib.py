@@ -102,21 +102,32 @@ def shares(bl: list[dict]) -> dict:
     return tot
 
 
-def share_table(runs: dict[str, list[dict]]) -> list[str]:
+def share_table(runs: dict[str, list[list[dict]]]) -> list[str]:
     """Markdown rows: one column per kind of run (e.g. 'this build',
-    'baseline'), each with the parts' shares of the loop time and the cost per
-    particle-step.  `runs` maps a column title to its blocks (all rounds)."""
-    tots = {k: shares(v) for k, v in runs.items()}
+    'baseline'), each with the parts' shares of the loop time over all its
+    rounds and, with several rounds, the range of the rounds' own shares (the
+    machine is shared: the scatter is part of the figure); then the cost per
+    particle-step.  `runs` maps a column title to its rounds' blocks."""
+    tots = {k: shares([b for r in v for b in r]) for k, v in runs.items()}
+    per_round = {k: [shares(r) for r in v if r] for k, v in runs.items()}
     styles = sorted({s for t in tots.values() for s in t["style"]})
     head = "| part | " + " | ".join(tots) + " |"
     rows = [head, "|---|" + "---|" * len(tots)]
 
+    def cell(k, get):
+        t = tots[k]
+        v = get(t)
+        if v is None:
+            return "-"
+        text = f"{100 * v / t['loop']:.2f} %"
+        rs = [get(r) or 0.0 for r in per_round[k]]
+        if len(rs) > 1:
+            fr = [100 * x / r["loop"] for x, r in zip(rs, per_round[k])]
+            text += f" ({min(fr):.2f}-{max(fr):.2f})"
+        return text
+
     def row(name, get):
-        cells = []
-        for t in tots.values():
-            v = get(t)
-            cells.append("-" if v is None else f"{100 * v / t['loop']:.2f} %")
-        rows.append(f"| {name} | " + " | ".join(cells) + " |")
+        rows.append(f"| {name} | " + " | ".join(cell(k, get) for k in tots) + " |")
     for s in styles:
         row(f"fix {s}", lambda t, s=s: t["style"].get(s))
     row("**package styles together**", lambda t: sum(t["style"].values()))
@@ -127,8 +138,8 @@ def share_table(runs: dict[str, list[dict]]) -> list[str]:
     rows.append("| loop cost [ns per particle-step] | " + " | ".join(cells) + " |")
     cells = [f"{1e6 * t['loop'] / t['steps']:.1f}" for t in tots.values()]
     rows.append("| loop cost [us per step] | " + " | ".join(cells) + " |")
-    cells = [f"{t['steps']}" for t in tots.values()]
-    rows.append("| steps timed (all rounds) | " + " | ".join(cells) + " |")
+    cells = [f"{t['steps']} in {len(per_round[k])} round(s)" for k, t in tots.items()]
+    rows.append("| steps timed | " + " | ".join(cells) + " |")
     return rows
 
 

@@ -54,10 +54,10 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
     text = ["## Shipped deck: biaxial test (decks/biaxial, 800 soil disks, four servo walls, 1 rank)\n",
             "Command: `make bench` (or `bench/run_benchmarks.py --only deck_biaxial`). The deck's defaults, "
             f"shear cut to an axial strain of {strain}, {rounds} round(s); machine {load[0]} at the start, "
-            f"{load[1]} at the end. Shares of the loop time (modify_timing on) summed over the runs of each phase:\n"]
+            f"{load[1]} at the end. Shares of the loop time (modify_timing on) over the runs of each phase, in brackets the range of the rounds:\n"]
     for phase in PHASES:
         text.append(f"\n{phase}:\n")
-        text += share_table({k: [b for r in v for b in r if b["label"] == phase] for k, v in per_round.items()})
+        text += share_table({k: [[b for b in r if b["label"] == phase] for r in v] for k, v in per_round.items()})
     if baseline:
         text.append("")
         text.append(ratio_line(round_ratios(per_round, "this build", "baseline"), "this build / baseline (all phases)"))

@@ -48,8 +48,8 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
             f"(outputs every 2000 steps, three moving stress domains sampled every 200 steps); {blocks} blocks "
             f"of 10000 steps after the deck's first block (preload and the start of cycle 1), {rounds} "
             f"round(s); machine {load[0]} at the start, {load[1]} at the end. Shares of the loop time "
-            "(modify_timing on) summed over all timed blocks:\n"]
-    text += share_table({k: [b for r in v for b in r] for k, v in per_round.items()})
+            "(modify_timing on) over all timed blocks, in brackets the range of the rounds:\n"]
+    text += share_table(per_round)
     if baseline:
         text.append("")
         text.append(ratio_line(round_ratios(per_round, "this build", "baseline"), "this build / baseline"))
