@@ -130,6 +130,9 @@ struct BondForce2D {
 /// from the current state, no increment, as in a setup).  The shear force is
 /// stored along the current tangent, so carrying it to the new contact plane is
 /// an exact rotation.  Returns the elastic forces in `out` (no dashpots yet).
+/// `Strength` false skips the failure test: for a law that is not breakable
+/// (a loop over many bonds decides it once).
+template <bool Strength = true>
 inline void bond_elastic_2d(const BondLaw &law, const BondSection &s, double r0, const BondMotion2D &q,
                             double dt, BondState2D &st, BondForce2D &out) {
   BondReport &rep = out.report;
@@ -151,7 +154,7 @@ inline void bond_elastic_2d(const BondLaw &law, const BondSection &s, double r0,
   st.fs += ksa * vs * dt;
   st.m += kni * (q.wb - q.wa) * dt;
   const double fn = kna * (r - r0);
-  if (law.breakable()) {
+  if (Strength && law.breakable()) {
     const double sigma = fn / s.area + std::fabs(st.m) * s.radius / s.inertia;
     const double tau = std::fabs(st.fs) / s.area;
     if (sigma >= law.sigma_c || tau >= law.tau_c) {

@@ -712,7 +712,7 @@ void FixBagChain::bond_loop(double dt) {
   // the compiler keeps the law in registers instead of reloading it per bond.
   const core::BondLaw law = law_;
   const double lambda = lambda_, thickness = thickness_;
-  const bool damped = law.beta > 0.0, periodic = periodic_;
+  const bool damped = law.beta > 0.0, periodic = periodic_, breakable = law.breakable();
   const double c_inertia = inertia_factor(ThreeD);
   for (Work &w : work_) {
     const int i = w.i, j = w.j;
@@ -778,7 +778,8 @@ void FixBagChain::bond_loop(double dt) {
       q.rb = rb;
       core::BondState2D st{s[kShear2D], s[kMoment2D]};
       core::BondForce2D out;
-      core::bond_elastic_2d(law, sec, w.r0, q, dt, st, out);
+      if (breakable) core::bond_elastic_2d(law, sec, w.r0, q, dt, st, out);
+      else core::bond_elastic_2d<false>(law, sec, w.r0, q, dt, st, out);
       if (damped) {
         const core::BondDashpots dp = core::bond_dashpots(law, sec, rmass[i], rmass[j], c_inertia * rmass[i] * ra * ra,
                                                           c_inertia * rmass[j] * rb * rb);
