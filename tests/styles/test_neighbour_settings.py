@@ -103,3 +103,26 @@ def test_an_unsafe_setting_is_caught(tmp_path):
     n = missed(frames(tmp_path))
     print(f"unsafe setting: {n} contacts missed")
     assert n > 0
+
+
+def test_engine_keeps_the_shear_of_separated_pairs_in_the_list(tmp_path):
+    """The reason the force comparison above runs without tangential stiffness:
+    with it, the same contacts (no miss in either setting) carry different
+    forces once a pair that separated touches again, because LIGGGHTS 3.8 resets
+    the shear history only when a pair leaves the neighbour list, and with the
+    larger skin it stays.  If a future engine resets the history at separation,
+    this test fails and the settings stop being part of the physics."""
+    shipped, safe = tmp_path / "shipped", tmp_path / "conservative"
+    run("neighbour_contacts.in", shipped, libdir=LIB, steps=600)
+    run("neighbour_contacts.in", safe, libdir=LIB, steps=600, settings=settings(safe, CONSERVATIVE))
+    a, b = frames(shipped), frames(safe)
+    first = None
+    for step in sorted(a):
+        assert set(a[step][1]) == a[step][0] and set(b[step][1]) == b[step][0]   # no miss in either
+        fa, fb = a[step][1], b[step][1]
+        common = set(fa) & set(fb)
+        if common and max(abs(fa[k][c] - fb[k][c]) for k in common for c in (0, 1)) > 1e-6:
+            first = step
+            break
+    print(f"with friction the forces first differ at step {first}")
+    assert first is not None
