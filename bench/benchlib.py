@@ -177,15 +177,45 @@ def paper_scene(folder: Path, build: str, np: int = 1) -> Path:
     return folder
 
 
+def children_cpu() -> float:
+    """CPU seconds (user + system) of the finished child processes so far
+    (mpirun and the ranks it waited for): unlike the wall time it hardly
+    depends on how many other jobs share the machine."""
+    import resource
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def interleaved(run_one, builds: dict[str, str], rounds: int) -> dict[str, list[list[dict]]]:
     """Runs `run_one(build, folder_tag) -> blocks` for every build in turn,
     `rounds` times (A B A B ...), so machine drifts hit all builds alike.
-    Returns, per build title, the blocks of each round."""
+    Returns, per build title, the blocks of each round; each round's first
+    block carries the round's CPU time ("cpu": seconds of the whole run)."""
     out: dict[str, list[list[dict]]] = {k: [] for k in builds}
     for r in range(rounds):
         for title, build in builds.items():
-            out[title].append(run_one(build, f"{title.replace(' ', '_')}_{r}"))
+            before = children_cpu()
+            bl = run_one(build, f"{title.replace(' ', '_')}_{r}")
+            if bl:
+                bl[0]["cpu"] = children_cpu() - before
+            out[title].append(bl)
     return out
+
+
+def cpu_line(per_round: dict[str, list[list[dict]]], num: str | None = None, den: str | None = None) -> str:
+    """CPU time of each round's whole run (set-up included) per build and, for
+    two builds, the ratios of the same rounds."""
+    parts = []
+    for k, v in per_round.items():
+        cpus = [r[0].get("cpu", float("nan")) for r in v if r]
+        parts.append(f"{k}: " + ", ".join(f"{c:.1f}" for c in cpus) + " s")
+    text = "CPU time of each round's run (user + system, set-up included): " + "; ".join(parts) + "."
+    if num and den and num in per_round and den in per_round:
+        ratios = [a[0]["cpu"] / b[0]["cpu"] for a, b in zip(per_round[num], per_round[den]) if a and b]
+        if ratios:
+            text += (f" CPU time {num} / {den}: median {median(ratios):.3f} (range {min(ratios):.3f} .. "
+                     f"{max(ratios):.3f}).")
+    return text + "\n"
 
 
 def round_ratios(per_round: dict[str, list[list[dict]]], num: str, den: str) -> list[float]:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from benchlib import interleaved, load_note, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
+from benchlib import cpu_line, interleaved, load_note, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
 from soilbag.runner import ROOT, run_deck  # noqa: E402
 
 DECK = ROOT / "decks" / "biaxial" / "in.biaxial"
@@ -58,7 +58,8 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
     for phase in PHASES:
         text.append(f"\n{phase}:\n")
         text += share_table({k: [[b for b in r if b["label"] == phase] for r in v] for k, v in per_round.items()})
+    text.append("")
+    text.append(cpu_line(per_round, "this build", "baseline"))
     if baseline:
-        text.append("")
         text.append(ratio_line(round_ratios(per_round, "this build", "baseline"), "this build / baseline (all phases)"))
     return "\n".join(text) + "\n"

@@ -21,7 +21,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from benchlib import interleaved, load_note, paper_scene, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
+from benchlib import cpu_line, interleaved, load_note, paper_scene, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
 from soilbag.runner import ROOT, run_deck  # noqa: E402
 
 DECK = ROOT / "decks" / "soilbag_cyclic" / "in.soilbag_cyclic"
@@ -50,7 +50,8 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
             f"round(s); machine {load[0]} at the start, {load[1]} at the end. Shares of the loop time "
             "(modify_timing on) over all timed blocks, in brackets the range of the rounds:\n"]
     text += share_table(per_round)
+    text.append("")
+    text.append(cpu_line(per_round, "this build", "baseline"))
     if baseline:
-        text.append("")
         text.append(ratio_line(round_ratios(per_round, "this build", "baseline"), "this build / baseline"))
     return "\n".join(text) + "\n"
