@@ -482,10 +482,9 @@ bool FixStressRegion::near_domain(const Domain &d, const double *p, double margi
   return true;
 }
 
-// A region that translates: its current displacement (after prematch(), which
-// evaluates the move variables; one match() settles the region's own lazy
-// evaluation of this step, so every later test uses the same values) and its
-// geometry there.
+// A region that translates: its current displacement (one match() makes the
+// region evaluate its move variables for this step, if nothing has yet, so
+// every later test uses the same values) and its geometry there.
 void FixStressRegion::follow(Domain &d) {
   Region *r = d.region;
   r->match(0.0, 0.0, 0.0);
@@ -498,7 +497,11 @@ void FixStressRegion::follow(Domain &d) {
 void FixStressRegion::sample() {
   const int nd = static_cast<int>(domains_.size());
   for (Domain &d : domains_) {
-    d.region->prematch();
+    // A translating region evaluates its move variables at its first test of a
+    // step (LIGGGHTS 3.8), which follow() makes; prematch() would evaluate them
+    // once more.  In a setup it runs anyway: a variable may have changed
+    // between runs at the same step.
+    if (!d.moves || d.region->varshape || update->setupflag || reference_) d.region->prematch();
     if (d.moves) follow(d);
     d.sums.clear();
     if (d.volume_var_index >= 0) {
