@@ -44,27 +44,27 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
 
 run: build
-	@"$(py)" -m soilbag.paper --build $(BUILD) --np $(NP) $(RUN_ARGS)
+	@"$(py)" -m soilbag run --build $(BUILD) --np $(NP) $(RUN_ARGS)
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD)
 
 # the stiff and extreme cases (docs/stability.md); SIZE=full for the paper's sample
 stability: build
-	@"$(py)" -m soilbag.stability --size $(SIZE) --np $(NP) --build $(BUILD) --out runs/stability
+	@"$(py)" -m soilbag stability --size $(SIZE) --np $(NP) --build $(BUILD) --out runs/stability
 
 # The biaxial study of the soil alone: regenerates the calibrated phi_s, c_s
 # (postproc/soilbag/data/soil_strength.json, committed; docs/biaxial.md).
 biaxial: build
-	@"$(py)" -m soilbag.biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
+	@"$(py)" -m soilbag biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
 	  --strength-file postproc/soilbag/data/soil_strength.json
 
 # Error against run time of the cyclic test (docs/accuracy.md): the sweep (resumable,
 # about an hour on 2 cores) and its page, docs/accuracy_pareto.png and
 # postproc/soilbag/data/accuracy.json (committed; the main job's report quotes it)
 study: build
-	@"$(py)" -m soilbag.study run --no-resolution --build $(BUILD)
-	@"$(py)" -m soilbag.study report --build $(BUILD)
+	@"$(py)" -m soilbag study run --no-resolution --build $(BUILD)
+	@"$(py)" -m soilbag study report --build $(BUILD)
 
 clean:
 	rm -rf $(BUILD) runs

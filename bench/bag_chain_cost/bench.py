@@ -19,9 +19,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import blocks, median  # noqa: E402
-from soilbag.bagdata import hex_fill, outline, write_data  # noqa: E402
-from soilbag.geometry import Stadium  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.bagdata import hex_fill, outline, write_data  # noqa: E402
+from soilbag.model.geometry import Stadium  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 NBONDS = 180
 

@@ -14,7 +14,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import blocks, median, paired_ratios  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 
 def run(out: Path, build: str, quick: bool) -> str:

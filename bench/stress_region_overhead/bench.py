@@ -23,7 +23,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import blocks, median  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 KINDS = [("fix100", "stress", 100), ("fix1", "stress", 1), ("stock100", "read", 100), ("stock1", "read", 1)]
 LABELS = {"fix100": "fix stress/region, every 100 steps", "fix1": "fix stress/region, every step",
@@ -37,7 +37,7 @@ def prepare_scene(folder: Path, build: str) -> Path:
     if restart.exists():
         return restart
     folder.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data")], check=True,
+    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data")], check=True,
                    env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")}, capture_output=True)
     run_deck(ROOT / "decks" / "sample_prep" / "in.sample_prep", folder, np=2, build=build, timeout=3600,
              variables={"libdir": ROOT / "decks" / "lib", "out": folder})

@@ -28,8 +28,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import blocks, median  # noqa: E402
-from soilbag.readers import read_table  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.readers import read_table  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 A = 0.0112            # lattice spacing of the deck (m)
 SMALL = (36, 19)      # about 690 disks

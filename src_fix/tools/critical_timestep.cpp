@@ -2,7 +2,7 @@
 // 2D disk scene given as a list of particles and springs, by the package's
 // shared estimate (src_fix/core/timestep.h: block Gershgorin rows per body).
 //
-// Used by the accuracy study (postproc/soilbag/study.py) to express time steps
+// Used by the accuracy study (postproc/soilbag/studies/accuracy.py) to express time steps
 // as fractions of the critical one before a scene-wide time-step style exists.
 //
 // Input (a file or stdin), one record per line, '#' comments:

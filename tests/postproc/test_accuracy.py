@@ -1,4 +1,4 @@
-"""The accuracy study's analysis (soilbag.accuracy) on synthetic inputs with known answers."""
+"""The accuracy study's analysis (soilbag.analysis.accuracy) on synthetic inputs with known answers."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from soilbag import accuracy as acc
+from soilbag.analysis import accuracy as acc
 
 
 def test_relative_and_absolute_errors():

@@ -1,4 +1,4 @@
-"""Post-processing of the biaxial test (soilbag.biaxial): the Mohr-Coulomb fit on
+"""Post-processing of the biaxial test (soilbag.studies.biaxial): the Mohr-Coulomb fit on
 synthetic Mohr circles of known phi and c, its uncertainty against a Monte-Carlo
 scatter, peak and critical state on synthetic curves, readers on fixture files
 cut from a real run, and the package's committed soil constants."""
@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from soilbag import biaxial
-from soilbag.formulas import strength
+from soilbag.model import calibration
+from soilbag.studies import biaxial
+from soilbag.model.formulas import strength
 
 DATA = Path(__file__).parent / "data" / "biaxial"
 SIGMA3 = np.array([5e3, 15e3, 30e3, 60e3])
@@ -18,7 +19,7 @@ SIGMA3 = np.array([5e3, 15e3, 30e3, 60e3])
 
 def circles(phi_deg, c, sigma3=SIGMA3):
     """(s, t) of failure circles tangent to tau = c + sigma tan(phi), their sigma1 from
-    the strength formula sigma1f = Kp sigma3 + 2 c sqrt(Kp) (soilbag.formulas)."""
+    the strength formula sigma1f = Kp sigma3 + 2 c sqrt(Kp) (soilbag.model.formulas)."""
     s1 = strength(sigma3, c, 0.0, math.radians(phi_deg))
     return 0.5 * (s1 + sigma3), 0.5 * (s1 - sigma3)
 
@@ -141,7 +142,7 @@ def test_readers_on_fixture_files():
 def test_committed_soil_strength_is_its_own_fit():
     """data/soil_strength.json: phi_s and c_s are the Mohr-Coulomb fit of the peak
     states it lists; load_strength returns them."""
-    d = json.loads(biaxial.PACKAGE_STRENGTH.read_text())
+    d = json.loads(calibration.PACKAGE_STRENGTH.read_text())
     s1 = np.array([p["sigma1_Pa"] for p in d["peak"]])
     s3 = np.array([p["sigma3_Pa"] for p in d["peak"]])
     fit = biaxial.mohr_coulomb_fit(0.5 * (s1 + s3), 0.5 * (s1 - s3))
@@ -151,8 +152,8 @@ def test_committed_soil_strength_is_its_own_fit():
     assert len(d["confining_stresses_Pa"]) >= 3
     for key in ("command", "date", "machine", "seed", "disks"):
         assert key in d["provenance"]
-    got = biaxial.load_strength()
+    got = calibration.load_strength()
     assert (got.phi_deg, got.c) == (d["phi_deg"], d["c_Pa"])
     assert got.phi == pytest.approx(math.radians(d["phi_deg"]))
-    text = biaxial.provenance_text(d)
+    text = calibration.provenance_text(d)
     assert d["provenance"]["command"] in text and "seed" in text

@@ -1,7 +1,7 @@
 """soilbag-critical-timestep (the shared estimate of core/timestep.h for a scene
 file) against the exact limit 2 / sqrt(lambda_max(M^-1/2 K M^-1/2)) of velocity
 Verlet, with K assembled here independently from each spring's energy, and the
-study's scene assembly (soilbag.study.scene_records) on a hand-made sample."""
+study's scene assembly (soilbag.studies.accuracy.scene_records) on a hand-made sample."""
 from __future__ import annotations
 
 import math
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from soilbag import study
+from soilbag.studies import accuracy as study
 
 TOOL = Path(os.environ.get("SOILBAG_DRIVER", study.ROOT / "build" / "liggghts-soilbag")).parent / study.TOOL
 pytestmark = pytest.mark.skipif(not TOOL.exists(), reason=f"{TOOL} not built")

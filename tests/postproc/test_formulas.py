@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from soilbag import formulas as f
+from soilbag.model import formulas as f
 
 R0, L0 = 0.05, 0.30           # the paper's bag: B = 0.4 m, H = 0.1 m
 K_BAG = 5e5 / 180             # kbar_n Abar = 1e8 N/m^2 * 5e-3 m^2, 180 bonds in series

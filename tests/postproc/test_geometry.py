@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from soilbag.geometry import (BagSpec, SampleSpec, Stadium, build, default_bag_count, rectangle_sample, write_data,
-                              write_growth, write_rectangle)
+from soilbag.io.generator import (BagSpec, SampleSpec, build, rectangle_sample, write_data, write_growth,
+                                  write_rectangle)
+from soilbag.model.geometry import Stadium, default_bag_count
 
 
 def test_stadium_matches_paper_eq8_eq9():

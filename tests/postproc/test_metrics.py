@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from soilbag.metrics import loop_work, per_cycle, table
+from soilbag.analysis.metrics import loop_work, per_cycle, table
 
 
 def test_loop_work_of_an_ellipse_is_pi_a_b():

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from soilbag.readers import read_dump, read_table, read_thermo, split_unit, thermo_table
+from soilbag.io.readers import read_dump, read_table, read_thermo, split_unit, thermo_table
 
 DATA = Path(__file__).parent / "data"
 

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from soilbag.bagdata import hex_fill, outline, write_data
-from soilbag.geometry import Stadium
-from soilbag.readers import read_dump, read_thermo
+from soilbag.io.bagdata import hex_fill, outline, write_data
+from soilbag.model.geometry import Stadium
+from soilbag.io.readers import read_dump, read_thermo
 
 # The paper's bag particles (physics.md section 4)
 R = 0.0025

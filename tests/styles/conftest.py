@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from soilbag.runner import RunResult, run_deck
+from soilbag.io.runner import RunResult, run_deck
 
 DECKS = Path(__file__).resolve().parent / "decks"
 

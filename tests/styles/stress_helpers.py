@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from soilbag.readers import read_table
+from soilbag.io.readers import read_table
 
 # The documented column order of fix stress/region (docs/fix_stress_region.md).
 COLUMNS_2D = ["sxx", "syy", "sxy", "wxy", "s1", "s3", "theta", "p", "q", "contacts", "bonds", "particles",

@@ -15,9 +15,9 @@ import pytest
 from bag_chain_helpers import (AREA, BOX2D, D, DISK_INERTIA, INERTIA, KN, KS, LIBDIR, MASS, R, RHO, SPACING, bag_data,
                                final_state, local_frames, straight_chain, thermo_blocks, two_disks)
 from conftest import error_message, run
-from soilbag.bagdata import outline, write_data
-from soilbag.geometry import Stadium
-from soilbag.readers import read_dump
+from soilbag.io.bagdata import outline, write_data
+from soilbag.model.geometry import Stadium
+from soilbag.io.readers import read_dump
 
 KNA, KSA, KNI = KN * AREA, KS * AREA, KN * INERTIA
 
@@ -574,7 +574,7 @@ def test_three_d_spheres_pulled_apart(tmp_path, ranks):
 
 def test_outline_include_matches_the_geometry_generator(tmp_path, ranks):
     """decks/lib/bag_outline.in (create_atoms single in a loop) puts the bag atoms
-    where soilbag.geometry's Stadium does, IDs in the same order at any rank
+    where soilbag.model.geometry's Stadium does, IDs in the same order at any rank
     count; the fix's perimeter, extents and area of that outline are Eqs. 8-9's
     to the discretisation (chords of the arcs)."""
     run("bag_chain_outline.in", tmp_path, np=ranks, libdir=LIBDIR)

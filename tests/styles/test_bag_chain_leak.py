@@ -15,9 +15,9 @@ import pytest
 
 from bag_chain_helpers import BOX2D, D, RHO, SPACING
 from conftest import error_message, run
-from soilbag.bagdata import hex_fill, outline, write_data
-from soilbag.geometry import Stadium
-from soilbag.readers import read_thermo
+from soilbag.io.bagdata import hex_fill, outline, write_data
+from soilbag.model.geometry import Stadium
+from soilbag.io.readers import read_thermo
 
 DT, EVERY = 1e-5, 100
 BAG = Stadium(0.40, 0.10)

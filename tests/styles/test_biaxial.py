@@ -3,7 +3,7 @@ axial strain) at 1 and 2 ranks: the side-wall servo holds sigma3 during the
 shear; the wall stresses equal the Love-Weber stress of the whole sample (wall
 contacts counted) at rest and agree with it while it is sheared; the plates move
 as prescribed and the walls stay on the disks' rims, so the strains from the
-walls are the sample's; and the study's pipeline (soilbag.biaxial) on three
+walls are the sample's; and the study's pipeline (soilbag.studies.biaxial) on three
 confining stresses."""
 from __future__ import annotations
 
@@ -12,8 +12,9 @@ import json
 import numpy as np
 import pytest
 
-from soilbag import biaxial, geometry
-from soilbag.runner import ROOT, run_deck
+from soilbag.studies import biaxial
+from soilbag.io import generator as geometry
+from soilbag.io.runner import ROOT, run_deck
 
 DECK = ROOT / biaxial.DECK
 LIBDIR = ROOT / "decks" / "lib"
@@ -111,7 +112,7 @@ def test_unconverged_consolidation_warns(tmp_path):
 
 
 def test_study_pipeline(tmp_path):
-    """soilbag.biaxial end to end on three confining stresses of a small sample:
+    """soilbag.studies.biaxial end to end on three confining stresses of a small sample:
     results, figure and strength file, the fit consistent with the peaks listed."""
     strength = tmp_path / "strength.json"
     code = biaxial.main(["--np", "1", "--out", str(tmp_path), "--sigma3", "20e3", "40e3", "60e3", "--count", "120",

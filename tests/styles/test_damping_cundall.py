@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import error_message, run
-from soilbag.readers import read_dump, read_table
+from soilbag.io.readers import read_dump, read_table
 
 TOL = 0.01  # the bound on the decay-law error
 

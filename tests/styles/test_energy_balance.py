@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from conftest import DECKS, error_message, run
-from soilbag.readers import read_table
-from soilbag.runner import ROOT
+from soilbag.io.readers import read_table
+from soilbag.io.runner import ROOT
 
 LIBDIR = ROOT / "decks" / "lib"
 

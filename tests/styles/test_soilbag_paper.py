@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from soilbag import analysis as an
-from soilbag import figures
-from soilbag.prep import summarize
-from soilbag.readers import read_table
-from soilbag.report import write_report
-from soilbag.runner import ROOT, run_deck
+from soilbag.analysis import cyclic as an
+from soilbag.presentation import figures
+from soilbag.analysis.prep import summarize
+from soilbag.io.readers import read_table
+from soilbag.presentation.report import write_report
+from soilbag.io.runner import ROOT, run_deck
 
 GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
@@ -33,7 +33,7 @@ TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "ho
 
 def prepare(folder: Path, ranks: int) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), *GEN],
+    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
     run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600,
              variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})

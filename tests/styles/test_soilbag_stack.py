@@ -1,4 +1,4 @@
-"""A stack of two bags (soilbag.geometry --bags 2) through the paper's decks:
+"""A stack of two bags (soilbag.io.generator --bags 2) through the paper's decks:
 sample preparation and one load cycle, at 2 ranks.
 
 Independent answers: every soil disk stays inside one of the two bag polygons
@@ -16,9 +16,9 @@ import sys
 import numpy as np
 import pytest
 
-from soilbag.prep import summarize
-from soilbag.readers import read_dump, read_table
-from soilbag.runner import ROOT, run_deck
+from soilbag.analysis.prep import summarize
+from soilbag.io.readers import read_dump, read_table
+from soilbag.io.runner import ROOT, run_deck
 
 GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3", "--bags", "2"]
@@ -31,7 +31,7 @@ KN_BW = 9.9e6
 @pytest.fixture(scope="module")
 def stack(tmp_path_factory):
     folder = tmp_path_factory.mktemp("stack")
-    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), *GEN],
+    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
     assert "variable nbags index 2" in (folder / "bag.chains").read_text()
     run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=2, timeout=600,

@@ -1,4 +1,4 @@
-"""Stiff and extreme cases (soilbag.stability, short versions): with the time
+"""Stiff and extreme cases (soilbag.studies.stability, short versions): with the time
 step chosen by fix timestep/critical each runs stably, and with a fixed time
 step of 1.5 times the critical one it stops at once with the fix's message.
 
@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from soilbag import stability as sb
+from soilbag.studies import stability as sb
 
 @pytest.fixture(scope="module")
 def outcomes(tmp_path_factory):

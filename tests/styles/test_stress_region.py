@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import DECKS, error_message, run
-from soilbag.readers import read_table, read_thermo
+from soilbag.io.readers import read_table, read_thermo
 from stress_helpers import COLUMNS_2D, read_spec, write_spec
 
 KN = 1e6
@@ -484,7 +484,7 @@ def test_pair_no_counts_no_contacts(tmp_path):
 
 
 def test_example_deck_writes_its_documented_columns(tmp_path):
-    from soilbag.runner import ROOT, run_deck
+    from soilbag.io.runner import ROOT, run_deck
     run_deck(ROOT / "decks" / "stress_region" / "in.stress_region", tmp_path, np=1,
              variables={"libdir": ROOT / "decks" / "lib", "steps": 2000, "every": 1000, "out": tmp_path})
     d = read_table(tmp_path / "stress.txt")

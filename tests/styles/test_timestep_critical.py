@@ -4,7 +4,7 @@ Exact answers: one spring to a fixed support (a disk on a plate) and two equal
 disks on one spring, where the Gershgorin bound is exact (2 sqrt(m/k), 2
 sqrt(mu/k), reduced by sqrt(1 + beta^2) - beta for a dashpot); for clusters of
 disks with contacts, plates and bonds, the exact linearised limit from the
-largest eigenvalue of the scene's stiffness matrix (soilbag.stiffness, numpy):
+largest eigenvalue of the scene's stiffness matrix (soilbag.model.stiffness, numpy):
 the estimate must never exceed it and should not be far below it.
 """
 from __future__ import annotations
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 from conftest import error_message, run
-from soilbag.bagdata import write_data
-from soilbag.readers import read_dump, read_thermo
-from soilbag import stiffness as st
+from soilbag.io.bagdata import write_data
+from soilbag.io.readers import read_dump, read_thermo
+from soilbag.model import stiffness as st
 
 RHO = 2650.0
 BOX = ((-0.1, 0.1), (-0.05, 0.1), (-0.005, 0.005))

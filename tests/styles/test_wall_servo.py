@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import DECKS, error_message, run
-from soilbag.readers import read_dump, read_table
-from soilbag.runner import ROOT
+from soilbag.io.readers import read_dump, read_table
+from soilbag.io.runner import ROOT
 from wall_servo_helpers import (DONE, HOLD_PEAK, HOLD_TROUGH, LOADING, PRELOAD, UNLOADING, equilibrium_gap,
                                 failures_of, restitution_no_tension, tracking_errors)
 

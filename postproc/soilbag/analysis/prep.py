@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import Stadium
-from .readers import read_dump
+from ..io.readers import read_dump
+from ..model.geometry import Stadium
 
 
 @dataclass
@@ -63,7 +63,7 @@ def leaked(x, y, bag_x, bag_y) -> np.ndarray:
 def summarize(folder: str | Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
               xc: float = 0.0, yc: float = 0.0, nbags: int | None = None) -> PrepSummary:
     """Checks of a sample of one bag or a stack of `nbags` touching bags (centres
-    at yc + k (H + d_bag), as soilbag.geometry stacks them; read from the
+    at yc + k (H + d_bag), as soilbag.io.generator stacks them; read from the
     folder's bag.chains when not given).  The bag particles are the type-1 atoms
     in ID order, bag by bag with equal counts; a soil disk is inside when its
     centre is inside the polygon of some bag's particle centres."""

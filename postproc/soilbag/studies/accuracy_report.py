@@ -1,6 +1,6 @@
 """The accuracy study's page: docs/accuracy.md, docs/accuracy_pareto.png and
 postproc/soilbag/data/accuracy.json (the default's errors, which the main job's
-report quotes).  Reads the runs soilbag.study made (runs/study)."""
+report quotes).  Reads the runs soilbag.studies.accuracy made (runs/study)."""
 from __future__ import annotations
 
 import json
@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import accuracy as acc
-from . import analysis as an
-from .readers import read_dump, read_table
-from .runner import ROOT
+from ..analysis import accuracy as acc
+from ..analysis import cyclic as an
+from ..io.readers import read_dump, read_table
+from ..io.runner import ROOT
 
 DOCS = ROOT / "docs"
 DATA = ROOT / "postproc" / "soilbag" / "data"
@@ -44,7 +44,7 @@ Choices the issue left open:
   disks inside a ring of 180 bag disks; more, smaller disks is another granular
   material (the ratio of grain size to bag size changes the wrapped soil's
   behaviour) rather than a finer discretisation of the same one, so it has no
-  converged limit to measure an error against. `python3 -m soilbag.study run`
+  converged limit to measure an error against. `python3 -m soilbag study run`
   without `--no-resolution` prepares and runs samples of 240 and 958 disks and
   other seeds of 479 for that comparison (sample-to-sample scatter); it was not
   run for this page.
@@ -145,7 +145,7 @@ def load_runs(out: Path) -> tuple[list[StudyRun], dict]:
     sample = samples["count479_seed1"]
     mat_rho = 2650.0
     try:
-        from .study import materials
+        from ..io.decks import materials
         mat_rho = materials().get("rho_soil", mat_rho)
     except Exception:       # the deck library not readable: the paper's density
         pass
@@ -281,8 +281,8 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
 
     kinds = list(acc.KINDS)
     L = ["# Error against run time of the cyclic soilbag test", "",
-         "Made by `make study` (`python3 -m soilbag.study run` then `report`, module "
-         "`soilbag.study`, analysis `soilbag.accuracy`, this page `soilbag.accuracy_report`). "
+         "Made by `make study` (`python3 -m soilbag study run` then `report`, module "
+         "`soilbag.studies.accuracy`, analysis `soilbag.analysis.accuracy`, this page `soilbag.studies.accuracy_report`). "
          "Every run is `decks/soilbag_cyclic` (the paper's program: preload 0.8 kN/m, three cycles "
          "0.8 → 24 → 0.8 kN/m, smooth plates) on the same prepared sample (479 soil disks, seed "
          f"{info['sample']['seed']}, fabric anisotropy {info['sample']['anisotropy']:+.1%}), at one MPI rank "
@@ -425,7 +425,7 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     page.write_text("\n".join(L[:2]) + "\n" + INTRO + "\n".join(L[2:]) + "\n")
 
     data.mkdir(parents=True, exist_ok=True)
-    summary = {"source": "make study (soilbag.study, soilbag.accuracy_report); docs/accuracy.md",
+    summary = {"source": "make study (soilbag.studies.accuracy, soilbag.studies.accuracy_report); docs/accuracy.md",
                "dt_crit": dt_crit, "goal": GOAL, "noise_floor": nf_kind,
                "reference": {"settings": ref.settings, "cpu_s": ref.cpu},
                "runs": {r.name: {"settings": r.settings, "np": r.np, "cpu_s": r.cpu, "wall_s": r.wall,

@@ -1,6 +1,6 @@
 """The paper's cyclic soilbag test, end to end (the main job, `make run`).
 
-1. geometry (soilbag.geometry) and sample preparation (decks/sample_prep),
+1. geometry (soilbag.io.generator) and sample preparation (decks/sample_prep),
    regenerated with the next seed while the prepared sample's contact fabric
    is more anisotropic than the paper's acceptance criterion (|F_xx - F_yy| /
    mean < 5 %, paper §3.3), at most `tries` times;
@@ -8,12 +8,11 @@
    plate-bag friction 0.2 (Fig. 12);
 3. figures and a report comparing the runs with the paper's formulas.
 
-    python3 -m soilbag.paper --np 2 --out runs/main
+    python3 -m soilbag run --np 2 --out runs/main
 """
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import subprocess
@@ -22,18 +21,18 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import analysis as an
-from . import figures
-from .prep import PrepSummary, summarize
-from .progress import Progress
-from .report import write_report
-from .runner import ROOT, run_deck
+from ..analysis import cyclic as an
+from ..analysis.prep import PrepSummary, summarize
+from ..io.runner import ROOT, run_deck
+from ..model.calibration import soil_strength
+from ..presentation import figures
+from ..presentation.progress import Progress
+from ..presentation.report import write_report
 
 DECKS = ROOT / "decks"
 PHASES = {0: "-", 1: "preload", 2: "loading", 3: "hold at peak", 4: "unloading", 5: "hold at trough", 6: "done"}
 ANISOTROPY_LIMIT = 0.05
 FRICTION_CASE = {"mu_bw": 0.2, "kt_bw": 9.9e5}   # paper Fig. 12; kt: docs/fix_wall_servo.md
-STRENGTH_FILE = Path(__file__).resolve().parent / "data" / "soil_strength.json"
 
 
 @dataclass
@@ -52,7 +51,7 @@ def _fail(result, what: str) -> None:
 
 def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict,
             geometry_args: list[str] = ()) -> Prepared:
-    """Generates (soilbag.geometry with `geometry_args`) and prepares samples from
+    """Generates (soilbag.io.generator with `geometry_args`) and prepares samples from
     `seed` on until one passes the fabric criterion (at most `tries`)."""
     rejected = []
     start = time.monotonic()
@@ -60,7 +59,7 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
         s = seed + attempt
         folder = out / f"prep_seed{s}"
         folder.mkdir(parents=True, exist_ok=True)
-        subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), "--seed", str(s), *geometry_args],
+        subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), "--seed", str(s), *geometry_args],
                        check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")})
         first = []
 
@@ -101,12 +100,6 @@ def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, varia
     if res.returncode != 0:
         _fail(res, f"cyclic test ({label.strip()})")
     return res.wall_time
-
-
-def soil_strength() -> dict | None:
-    if STRENGTH_FILE.exists():
-        return json.loads(STRENGTH_FILE.read_text())
-    return None
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
-from . import analysis as an  # noqa: E402
+from ..analysis import cyclic as an  # noqa: E402
 
 SNAP_TITLES = {1: "loading, 10 kPa", 2: "loading, 60 kPa (peak)", 3: "unloading, 10 kPa"}
 CYCLE_COLOURS = ["#999999", "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"]
@@ -157,7 +157,7 @@ def hysteresis(runs: list[tuple[str, an.Run]], out: Path) -> Path:
 def area_strain(run: an.Run, out: Path) -> Path:
     """The constant-area assumption (Eq. 12) checked: enclosed area and perimeter
     change against strain."""
-    from . import formulas as f
+    from ..model import formulas as f
     g = run.geometry
     s0 = f.area0(g.r0, g.l0)
     fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)

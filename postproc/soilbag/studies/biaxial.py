@@ -6,13 +6,13 @@ stresses of one test, the Mohr-Coulomb fit over several confining stresses
 (t = (s1 - s3)/2 against s = (s1 + s3)/2: slope sin(phi), intercept c cos(phi),
 with standard errors), a figure, and the study itself::
 
-    python3 -m soilbag.biaxial --np 2 --out runs/biaxial
+    python3 -m soilbag biaxial --np 2 --out runs/biaxial
 
-generates one sample (soilbag.geometry, the bag soil's sizes), runs the deck at
+generates one sample (soilbag.io.generator, the bag soil's sizes), runs the deck at
 each confining stress, and writes ``results.json``, ``biaxial.png`` and
 ``soil_strength.json`` into the run folder (``make biaxial`` writes the last one
 to the package's ``data/soil_strength.json``, the calibrated constants that
-:func:`load_strength` reads).  Stresses in Pa, compression positive.
+:func:`soilbag.model.calibration.load_strength` reads).  Stresses in Pa, compression positive.
 """
 from __future__ import annotations
 
@@ -30,9 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .readers import read_table
+from ..io.readers import read_table
 
-PACKAGE_STRENGTH = Path(__file__).resolve().parent / "data" / "soil_strength.json"
 DECK = Path("decks") / "biaxial" / "in.biaxial"
 RHO_SOIL = 2650.0          # kg/m^3, decks/lib/materials_paper.in (rho_soil)
 
@@ -200,40 +199,6 @@ def mohr_coulomb_fit(s, t) -> MohrCoulombFit:
         covariance=cov.tolist(), r2=1 - ssr / sst if sst > 0 else 1.0, n=n)
 
 
-# --- the package's calibrated constants ------------------------------------------------
-
-@dataclass
-class SoilStrength:
-    phi_deg: float
-    c: float                 # Pa
-    phi_se_deg: float
-    c_se: float
-    source: Path
-
-    @property
-    def phi(self) -> float:
-        """phi_s in radians (what soilbag.formulas takes)."""
-        return math.radians(self.phi_deg)
-
-
-def load_strength(path: str | os.PathLike | None = None) -> SoilStrength:
-    """phi_s and c_s of the paper's soil from ``data/soil_strength.json`` (written by ``make biaxial``)."""
-    path = Path(path) if path is not None else PACKAGE_STRENGTH
-    d = json.loads(path.read_text())
-    return SoilStrength(d["phi_deg"], d["c_Pa"], d["phi_se_deg"], d["c_se_Pa"], path)
-
-
-def provenance_text(strength: dict) -> str:
-    """One line saying where a soil_strength.json came from (for reports)."""
-    p = strength.get("provenance")
-    if not isinstance(p, dict):
-        return str(p or "biaxial tests")
-    stresses = ", ".join(f"{s / 1e3:g}" for s in strength.get("confining_stresses_Pa", []))
-    return (f"Mohr-Coulomb fit of biaxial tests at sigma3 = {stresses} kPa on {p.get('disks')} disks, seed "
-            f"{p.get('seed')}; +- {strength.get('phi_se_deg', float('nan')):.2f} deg, "
-            f"+- {strength.get('c_se_Pa', float('nan')):.0f} Pa; `{p.get('command')}`, {p.get('date')}")
-
-
 # --- figure ---------------------------------------------------------------------
 
 def figure(tests: list[dict], fit: MohrCoulombFit, path: Path, window: float = 0.01) -> Path:
@@ -319,9 +284,9 @@ def _summary(test: dict) -> dict:
 def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: int, inertial: float,
               strain_max: float, window: float, build: str | None, strength_file: Path,
               argv: list[str], deck_vars: dict[str, str] | None = None) -> int:
-    from . import geometry
-    from .progress import Progress
-    from .runner import ROOT, run_deck
+    from ..io import generator as geometry
+    from ..presentation.progress import Progress
+    from ..io.runner import ROOT, run_deck
 
     out.mkdir(parents=True, exist_ok=True)
     spec = geometry.SampleSpec(count=count)
@@ -368,7 +333,7 @@ def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: 
     fit_cs = mohr_coulomb_fit([t["critical"].s for t in tests], [t["critical"].t for t in tests])
     fig = figure(tests, fit, out / "biaxial.png", window)
     provenance = {
-        "command": "python3 -m soilbag.biaxial " + " ".join(argv),
+        "command": "python3 -m soilbag biaxial " + " ".join(argv),
         "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
         "ranks": np_ranks, "seed": seed, "disks": count,

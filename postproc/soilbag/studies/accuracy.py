@@ -1,15 +1,15 @@
 """Error against run time of the paper's cyclic test (issue 7): the sweep and its runs.
 
-    python3 -m soilbag.study run      # prepares the samples, runs the sweep (resumable)
-    python3 -m soilbag.study report   # docs/accuracy.md, docs/accuracy_pareto.png,
+    python3 -m soilbag study run      # prepares the samples, runs the sweep (resumable)
+    python3 -m soilbag study report   # docs/accuracy.md, docs/accuracy_pareto.png,
                                       # postproc/soilbag/data/accuracy.json
     make study                        # both
 
 Every run is decks/soilbag_cyclic (3 cycles, smooth plates, energy outputs on)
 at one MPI rank, two runs at a time at most (the machine is shared); each run
 folder gets run.json with its settings, steps, wall and CPU time.  The analysis
-is in soilbag.accuracy (errors, noise floor, Pareto front, indicators, energy
-balance); the page in soilbag.accuracy_report.
+is in soilbag.analysis.accuracy (errors, noise floor, Pareto front, indicators, energy
+balance); the page in soilbag.studies.accuracy_report.
 """
 from __future__ import annotations
 
@@ -18,19 +18,19 @@ import json
 import math
 import os
 import platform
-import re
 import signal
 import subprocess
 import sys
 import threading
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .readers import read_dump
-from .runner import ROOT, command
+from ..io.decks import materials
+from ..io.readers import read_dump
+from ..io.runner import ROOT, command
 
 DECKS = ROOT / "decks"
 OUT = ROOT / "runs" / "study"
@@ -51,26 +51,6 @@ EVERY_CHOICES = (1000, 1250, 2000, 2500, 5000, 10000)
 
 def every_for(dt: float) -> int:
     return min(EVERY_CHOICES, key=lambda e: abs(math.log(e * dt / OUTPUT_INTERVAL)))
-
-
-# --- the deck's parameters (one source of truth: decks/lib) -------------------------------
-
-def deck_variables(*files: Path) -> dict[str, float]:
-    """`variable NAME index VALUE` lines with a numeric VALUE of deck include files."""
-    out = {}
-    for f in files:
-        for line in Path(f).read_text().splitlines():
-            m = re.match(r"\s*variable\s+(\w+)\s+index\s+(\S+)", line)
-            if m:
-                try:
-                    out[m.group(1)] = float(m.group(2))
-                except ValueError:
-                    pass
-    return out
-
-
-def materials() -> dict[str, float]:
-    return deck_variables(DECKS / "lib" / "materials_paper.in", DECKS / "lib" / "plates_paper.in")
 
 
 # --- critical time step of a sample (src_fix/core/timestep.h through the tool) ----------
@@ -219,7 +199,7 @@ RESOLUTION = [(479, 1), (479, 11), (479, 21), (240, 1), (240, 11), (958, 1), (95
 
 
 def prepare_samples(build: Path, resolution: bool, log) -> dict[str, dict]:
-    """Prepared samples (soilbag.paper.prepare: generation, preparation at one
+    """Prepared samples (soilbag.studies.paper.prepare: generation, preparation at one
     rank, the paper's fabric acceptance), each with its critical time step;
     cached in runs/study/samples.json."""
     from . import paper

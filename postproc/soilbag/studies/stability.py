@@ -14,7 +14,7 @@ preparation and one fast cycle), ``quick`` (the same at six times the rate: the
 test suite) or ``full`` (the paper's bag and sample, one cycle at the paper's
 rate: the study).
 
-    python3 -m soilbag.stability --size small --np 2 --out runs/stability
+    python3 -m soilbag stability --size small --np 2 --out runs/stability
 """
 from __future__ import annotations
 
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .readers import read_dump, read_table
-from .runner import ROOT, run_deck
+from ..io.readers import read_dump, read_table
+from ..io.runner import ROOT, run_deck
 
 DECKS = ROOT / "decks"
 
@@ -43,7 +43,7 @@ STIFF_CONTACTS = {"kn_ss": 5e9, "kt_ss": 5e8, "kn_bs": 9.9e7, "kn_bb": 5e7, "kn_
 class Case:
     name: str
     what: str
-    geometry: dict = field(default_factory=dict)   # soilbag.geometry options
+    geometry: dict = field(default_factory=dict)   # soilbag.io.generator options
     prep: dict = field(default_factory=dict)       # sample_prep variables (materials too)
     test: dict = field(default_factory=dict)       # soilbag_cyclic variables
     load_scale: float = 1.0                        # on preload, fmin, fmax
@@ -131,7 +131,7 @@ def prepare(case: Case, size: str, folder: Path, ranks: int, build=None, log=pri
     import subprocess
     folder.mkdir(parents=True, exist_ok=True)
     geo = _vars(SIZES[size]["geometry"], case.geometry)
-    args = [sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data")]
+    args = [sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data")]
     for k, v in geo.items():
         args += [f"--{k}", str(v)]
     env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))

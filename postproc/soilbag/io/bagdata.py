@@ -2,7 +2,7 @@
 inside, and LIGGGHTS data files with velocities, spins and stock bonds.
 
 The paper's sample itself (soil grown to a target porosity) comes from
-``soilbag.geometry``; this module writes the simpler scenes that the tests and
+``soilbag.io.generator``; this module writes the simpler scenes that the tests and
 benchmarks of ``fix bag/chain`` need: particles with initial velocities and
 spins, and (``atom_style hybrid granular molecular``) a ``Bonds`` section for
 the comparison with LIGGGHTS' ``bond_style harmonic``.  ``fix insert`` refuses
@@ -16,7 +16,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .geometry import Stadium
+from ..model.geometry import Stadium
 
 
 def outline(n: int, stadium: Stadium) -> np.ndarray:

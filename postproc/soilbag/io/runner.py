@@ -20,7 +20,7 @@ from typing import Callable, Mapping, Sequence
 # bytes break decoding.
 TEXT = {"encoding": "utf-8", "errors": "replace"}
 
-ROOT = Path(os.environ.get("SOILBAG_ROOT", Path(__file__).resolve().parents[2]))
+ROOT = Path(os.environ.get("SOILBAG_ROOT", Path(__file__).resolve().parents[3]))
 
 
 def driver_path(build: str | os.PathLike | None = None) -> Path:
@@ -110,7 +110,7 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m soilbag.runner -np N deck [name=value ...]``: run a deck here."""
+    """``python3 -m soilbag deck -np N deck [name=value ...]``: run a deck here."""
     import argparse
     p = argparse.ArgumentParser(description=main.__doc__)
     p.add_argument("deck")

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis as an
-from .biaxial import provenance_text
-from .metrics import table as cycle_table
+from ..analysis import cyclic as an
+from ..analysis.metrics import table as cycle_table
+from ..model.calibration import ACCURACY_FILE, provenance_text
 
 
 def _verdict(ok: bool | None) -> str:
@@ -139,9 +139,6 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
     return out
 
 
-ACCURACY_FILE = Path(__file__).resolve().parent / "data" / "accuracy.json"
-
-
 def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
     """What the accuracy study (docs/accuracy.md) measured for this run's
     numerical settings: the study's run with the same time-step fraction, rate,
@@ -199,7 +196,7 @@ def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, flo
     g = run.geometry
     lines = [f"# Soilbag under cyclic compression: DEM against the paper's formulas",
              "",
-             f"Made by `make run` (`python3 -m soilbag.paper`) on {time.strftime('%Y-%m-%d %H:%M')}, {machine}, "
+             f"Made by `make run` (`python3 -m soilbag run`) on {time.strftime('%Y-%m-%d %H:%M')}, {machine}, "
              f"{np_ranks} MPI rank(s). Total wall time {wall_total / 60:.1f} min (sample preparation "
              f"{prep.wall_time:.0f} s; cyclic tests: " + ", ".join(f"{k} {v:.0f} s" for k, v in walls.items()) + ").",
              "",

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import formulas as f
-from .geometry import Stadium
+from ..io.readers import read_dump, read_table
+from ..model import formulas as f
+from ..model.geometry import Stadium
 from .metrics import CycleMetrics, per_cycle
-from .readers import read_dump, read_table
 
 LOADING, HOLD_PEAK, UNLOADING = 2, 3, 4
 

@@ -1,7 +1,7 @@
 """Error against run time of the cyclic soilbag test: the analysis (issue 7).
 
 Pure functions on plain numbers and arrays; the runs are made by
-``soilbag.study``.  What is measured:
+``soilbag.studies.accuracy``.  What is measured:
 
 * the outputs a user reads (``outputs``): per cycle c the peak strain
   ``eps_peak_c``, the residual strain ``eps_res_c`` (at the end of the

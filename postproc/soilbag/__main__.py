@@ -1,0 +1,47 @@
+"""The front door: ``python3 -m soilbag COMMAND [options]`` (``--help`` on each).
+
+    run        the paper's cyclic test end to end (the main job, ``make run``)
+    generate   write a bag (or a stack of bags, or a biaxial sample) as a LIGGGHTS data file
+    deck       run one deck through the driver under mpirun, here
+    biaxial    the biaxial tests of the soil alone: phi_s, c_s (``make biaxial``)
+    stability  the stiff and extreme cases (``make stability``)
+    study      error against run time of the cyclic test (``make study``)
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+COMMANDS = {
+    "run": ("soilbag.studies.paper", "the paper's cyclic test end to end (the main job, make run)"),
+    "generate": ("soilbag.io.generator", "write a bag, a stack of bags or a biaxial sample as a data file"),
+    "deck": ("soilbag.io.runner", "run one deck through the driver under mpirun, here"),
+    "biaxial": ("soilbag.studies.biaxial", "the biaxial tests of the soil alone: phi_s, c_s (make biaxial)"),
+    "stability": ("soilbag.studies.stability", "the stiff and extreme cases (make stability)"),
+    "study": ("soilbag.studies.accuracy", "error against run time of the cyclic test (make study)"),
+}
+
+
+def usage() -> str:
+    width = max(map(len, COMMANDS))
+    rows = "\n".join(f"  {name:<{width}}  {what}" for name, (_, what) in COMMANDS.items())
+    return (f"usage: python3 -m soilbag COMMAND [options]   (python3 -m soilbag COMMAND --help)\n\n"
+            f"commands:\n{rows}\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(usage(), end="")
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"soilbag: unknown command '{name}'\n\n{usage()}", end="", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    sys.argv[0] = f"python3 -m soilbag {name}"      # argparse's prog in the usage lines
+    return module.main(rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Numbers from runs: a cyclic run against the formulas, per-cycle metrics, a prepared sample, accuracy."""

@@ -1,0 +1,1 @@
+"""Files in and out: readers, the generator, deck declarations, the deck runner."""
