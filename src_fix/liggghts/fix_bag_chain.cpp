@@ -68,7 +68,7 @@ enum Entry {
 
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
-      leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false),
+      leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false), leak_fp_(nullptr),
       three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
       dt_limit_(kInf), local_rows_max_(0) {
@@ -159,6 +159,10 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       args.need(iarg, narg, 1, key, "a bond strain > 0");
       leak_stretch_ = positive(key, arg[iarg + 1]);
       iarg += 2;
+    } else if (!std::strcmp(key, "leak_file")) {
+      args.need(iarg, narg, 1, key, "a file path");
+      leak_file_ = arg[iarg + 1];
+      iarg += 2;
     } else if (!std::strcmp(key, "leak_action")) {
       args.need(iarg, narg, 1, key, "'warn' or 'error'");
       const char *v = arg[iarg + 1];
@@ -173,6 +177,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   if (leak_every_ > 0 && leak_group_.empty() && !(leak_stretch_ > 0.0))
     fail("keyword 'leak N none' checks the bonds only and needs 'leak_stretch' (the strain limit)");
   if (chain_ids.empty()) fail("needs at least one 'chain ids first last closed|open' or 'chain file path closed|open'");
+  if (!leak_file_.empty() && leak_every_ == 0) fail("keyword 'leak_file' needs the leak check (keyword 'leak N group-ID')");
 
   // topology: flat atom list, bonds in chain order
   std::unordered_map<long, int> chain_of;
@@ -247,7 +252,26 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   scalar_flag = 1;
   vector_flag = 1;
   size_vector = kBlock * (1 + (chains_.size() > 1 ? static_cast<int>(chains_.size()) : 0)) + kLeakEntries;
-  leak_count_[0] = leak_count_[1] = 0.0;
+  std::fill(leak_count_, leak_count_ + kLeakEntries, 0.0);
+  if (!leak_file_.empty()) {
+    int ok = 1;
+    if (comm->me == 0) {
+      leak_fp_ = std::fopen(leak_file_.c_str(), "w");
+      if (!leak_fp_) ok = 0;
+      else {
+        std::fprintf(leak_fp_,
+                     "# fix bag/chain %s: leak events (the first detection of each particle or bond)\n"
+                     "# kind 1: a particle of group '%s' whose centre is outside every closed chain (id: its atom ID;"
+                     " x y: its centre); kind 2: a bond beyond its leak limit (id: bond index; id1 id2: its atoms in"
+                     " chain order; x y: its midpoint; strain and limit: (r - r0)/r0)\n"
+                     "# step[-] kind[-] id[-] id1[-] id2[-] x[m] y[m] strain[-] limit[-]\n",
+                     id, leak_group_.c_str());
+        std::fflush(leak_fp_);
+      }
+    }
+    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+    if (!ok) fail("keyword 'leak_file': cannot open '" + leak_file_ + "' for writing");
+  }
   if (leak_every_ > 0) {
     nevery = leak_every_;
     in_chain_.assign(*std::max_element(atoms_.begin(), atoms_.end()) + 1, 0);
@@ -272,6 +296,7 @@ FixBagChain::~FixBagChain() {
   atom->delete_callback(id, 1);
   memory->destroy(slots_);
   if (array_local) memory->destroy(array_local);
+  if (leak_fp_) std::fclose(leak_fp_);
 }
 
 int FixBagChain::setmask() { return PRE_FORCE | (leak_every_ > 0 ? END_OF_STEP : 0); }
@@ -514,16 +539,23 @@ void FixBagChain::init_leak_check() {
 void FixBagChain::end_of_step() { check_leaks(); }
 
 void FixBagChain::check_leaks() {
-  // this rank's findings: atoms (ID, x, y) and bonds (index, length)
+  // this rank's findings: atoms (ID, x, y) and bonds (index, length, midpoint x, y); the largest strain
   std::vector<double> atoms_out, bonds_out;
   double **x = atom->x;
+  double strain_max = -kInf;
   for (const Work &w : work_) {
     if (!w.reports() || (w.flags & kFlagBroken)) continue;
     double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
     min_image(d);
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    if (r > leak_length_[w.bond]) bonds_out.insert(bonds_out.end(), {static_cast<double>(w.bond), r});
+    strain_max = std::max(strain_max, r / r0_[w.bond] - 1.0);
+    if (r > leak_length_[w.bond])
+      bonds_out.insert(bonds_out.end(),
+                       {static_cast<double>(w.bond), r, x[w.i][0] + 0.5 * d[0], x[w.i][1] + 0.5 * d[1]});
   }
+  double strain_all = -kInf;
+  MPI_Allreduce(&strain_max, &strain_all, 1, MPI_DOUBLE, MPI_MAX, world);
+  leak_count_[2] = std::isfinite(strain_all) ? strain_all : 0.0;  // no intact bond: 0
   if (leak_groupbit_) {
     const std::vector<double> g = gather_atoms();
     std::vector<std::vector<double>> polygons;
@@ -559,24 +591,28 @@ void FixBagChain::check_leaks() {
   };
   const std::vector<double> atoms_all = gather(atoms_out), bonds_all = gather(bonds_out);
   leak_count_[0] = static_cast<double>(atoms_all.size() / 3);
-  leak_count_[1] = static_cast<double>(bonds_all.size() / 2);
+  leak_count_[1] = static_cast<double>(bonds_all.size() / 4);
   if (atoms_all.empty() && bonds_all.empty()) return;
 
   // the new findings, in ID / bond order (identical on every rank)
   std::vector<std::pair<int, std::string>> news_atoms, news_bonds;
+  std::vector<double> new_atoms, new_bonds;  // their records for the leak file
   for (size_t k = 0; k < atoms_all.size(); k += 3) {
     const int tag = static_cast<int>(atoms_all[k]);
     if (std::binary_search(leaked_.begin(), leaked_.end(), tag)) continue;
     news_atoms.emplace_back(tag, "atom ID " + std::to_string(tag) + " of group '" + leak_group_ + "' at (" +
                                      fmt(atoms_all[k + 1]) + ", " + fmt(atoms_all[k + 2]) + ")");
+    new_atoms.insert(new_atoms.end(), atoms_all.begin() + k, atoms_all.begin() + k + 3);
   }
-  for (size_t k = 0; k < bonds_all.size(); k += 2) {
+  for (size_t k = 0; k < bonds_all.size(); k += 4) {
     const int b = static_cast<int>(bonds_all[k]);
     if (std::binary_search(stretched_.begin(), stretched_.end(), b)) continue;
     news_bonds.emplace_back(b, bond_name(b) + " at strain " + fmt(bonds_all[k + 1] / r0_[b] - 1.0) + " (limit " +
                                    fmt(leak_length_[b] / r0_[b] - 1.0) + ")");
+    new_bonds.insert(new_bonds.end(), bonds_all.begin() + k, bonds_all.begin() + k + 4);
   }
   if (news_atoms.empty() && news_bonds.empty()) return;
+  record_leaks(new_atoms, new_bonds);
   std::sort(news_atoms.begin(), news_atoms.end());
   std::sort(news_bonds.begin(), news_bonds.end());
   auto listing = [](const std::vector<std::pair<int, std::string>> &items) {
@@ -599,6 +635,27 @@ void FixBagChain::check_leaks() {
   for (const auto &b : news_bonds) stretched_.push_back(b.first);
   std::sort(leaked_.begin(), leaked_.end());
   std::sort(stretched_.begin(), stretched_.end());
+}
+
+// One line per new finding in the leak file (rank 0), sorted by kind and ID.
+void FixBagChain::record_leaks(const std::vector<double> &atoms, const std::vector<double> &bonds) {
+  if (!leak_fp_) return;
+  const long step = static_cast<long>(update->ntimestep);
+  std::vector<std::pair<int, size_t>> order;
+  for (size_t k = 0; k < atoms.size(); k += 3) order.emplace_back(static_cast<int>(atoms[k]), k);
+  std::sort(order.begin(), order.end());
+  for (const auto &o : order)
+    std::fprintf(leak_fp_, "%ld 1 %d 0 0 %.12g %.12g nan nan\n", step, o.first, atoms[o.second + 1], atoms[o.second + 2]);
+  order.clear();
+  for (size_t k = 0; k < bonds.size(); k += 4) order.emplace_back(static_cast<int>(bonds[k]), k);
+  std::sort(order.begin(), order.end());
+  for (const auto &o : order) {
+    const int b = o.first;
+    std::fprintf(leak_fp_, "%ld 2 %d %d %d %.12g %.12g %.12g %.12g\n", step, b + 1, atoms_[bonds_[b].pa],
+                 atoms_[bonds_[b].pb], bonds[o.second + 2], bonds[o.second + 3], bonds[o.second + 1] / r0_[b] - 1.0,
+                 leak_length_[b] / r0_[b] - 1.0);
+  }
+  std::fflush(leak_fp_);
 }
 
 /* ---------------------------------------------------------------------- */

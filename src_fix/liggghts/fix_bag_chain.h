@@ -65,7 +65,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   double critical_timestep() const { return dt_limit_; }
 
   static constexpr int kBlock = 14;  // global vector entries per block (fix-wide, then per chain)
-  static constexpr int kLeakEntries = 2;  // then: atoms outside their bag, over-stretched bonds (leak check)
+  // then, at the last leak check: atoms outside every bag, over-stretched bonds, the largest bond strain
+  static constexpr int kLeakEntries = 3;
 
  private:
   struct Chain {
@@ -119,6 +120,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   std::vector<char> in_chain_;     // by atom ID: belongs to a chain (not tested against the polygons)
   std::vector<int> leaked_, stretched_;  // already reported (atom IDs, bond indices; sorted)
   double leak_count_[kLeakEntries];
+  std::string leak_file_;          // per-event records (keyword leak_file; "": none)
+  FILE *leak_fp_;                  // open on rank 0
   bool three_d_;
 
   double **slots_;
@@ -148,6 +151,7 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   void check_timestep();
   void init_leak_check();
   void check_leaks();
+  void record_leaks(const std::vector<double> &atoms, const std::vector<double> &bonds);
 };
 
 }  // namespace LAMMPS_NS
