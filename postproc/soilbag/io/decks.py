@@ -1,14 +1,26 @@
 """What the decks declare: the ``variable NAME index VALUE`` lines of a deck and
-its include files (decks/lib is the one source of truth of the paper's contact
-and plate parameters)."""
+its include files.  The deck headers are the one list of a deck's variables;
+this module reads them so that the runner can refuse a ``-var`` the deck does
+not declare (LIGGGHTS 3.8 ignores an unknown ``-var`` silently and keeps the
+first of two with one name) and record the values a run used.
+(decks/lib is also the one source of truth of the paper's contact and plate
+parameters: :func:`materials`.)"""
 from __future__ import annotations
 
+import math
 import re
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Mapping
 
 from .runner import ROOT
 
 DECKS = ROOT / "decks"
+
+_VAR = re.compile(r"^\s*variable\s+(\w+)\s+(index|string|equal)\s+(.*?)\s*$")
+_INCLUDE = re.compile(r"^\s*include\s+(\S+)\s*$")
+_SUBST = re.compile(r"\$\{(\w+)\}")
+_IMMEDIATE = re.compile(r"\$\(([^()]*(?:\([^()]*\)[^()]*)*)\)")
 
 
 def deck_variables(*files: Path) -> dict[str, float]:
@@ -27,3 +39,163 @@ def deck_variables(*files: Path) -> dict[str, float]:
 
 def materials() -> dict[str, float]:
     return deck_variables(DECKS / "lib" / "materials_paper.in", DECKS / "lib" / "plates_paper.in")
+
+
+@dataclass
+class DeckVariables:
+    """A deck's index variables (the ones ``-var`` may set) as a run sees them:
+    where each is declared, its value (given on the command line, else the
+    declared default as the engine would resolve it, where this reader can),
+    and which files were read."""
+    deck: Path
+    declared: dict[str, Path] = field(default_factory=dict)    # name -> file that declares it
+    values: dict[str, str] = field(default_factory=dict)       # index and string variables
+    given: dict[str, str] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+    unresolved: list[str] = field(default_factory=list)        # defaults this reader could not evaluate
+    missing_includes: list[str] = field(default_factory=list)  # include lines whose file does not exist (yet)
+
+    def unknown(self, names) -> list[str]:
+        return [n for n in names if n not in self.declared]
+
+    def record(self) -> dict[str, str]:
+        """The index variables with the values the run used."""
+        return {n: self.values.get(n, "?") for n in self.declared}
+
+
+def _logical_lines(text: str):
+    """Lines of a deck with '&' continuations joined and '#' comments (outside quotes) removed."""
+    buf = ""
+    for raw in text.splitlines():
+        line = _strip_comment(raw)
+        if line.rstrip().endswith("&"):
+            buf += line.rstrip()[:-1] + " "
+            continue
+        yield buf + line
+        buf = ""
+    if buf:
+        yield buf
+
+
+def _strip_comment(line: str) -> str:
+    quote = None
+    for i, c in enumerate(line):
+        if quote:
+            if c == quote:
+                quote = None
+        elif c in "\"'":
+            quote = c
+        elif c == "#":
+            return line[:i]
+    return line
+
+
+def _unquote(s: str) -> str:
+    s = s.strip()
+    if len(s) >= 2 and s[0] == s[-1] and s[0] in "\"'":
+        return s[1:-1]
+    return s
+
+
+class _Resolver:
+    def __init__(self, given: Mapping[str, str]):
+        self.values: dict[str, str] = dict(given)
+        self.formulas: dict[str, str] = {}
+        self.failed = False
+
+    def text(self, s: str) -> str:
+        """${name} and $(expression) substituted, as LIGGGHTS does when it reads a line."""
+        s = _SUBST.sub(lambda m: self.values[m.group(1)] if m.group(1) in self.values else self._fail(m.group(0)), s)
+        return _IMMEDIATE.sub(lambda m: self._immediate(m.group(1), m.group(0)), s)
+
+    def _fail(self, original: str) -> str:
+        self.failed = True
+        return original
+
+    def _immediate(self, expr: str, original: str) -> str:
+        value = self.evaluate(expr)
+        return original if value is None else format(value, ".15g")
+
+    def evaluate(self, expr: str, depth: int = 0) -> float | None:
+        if depth > 20:
+            return None
+        def ref(m):
+            name = m.group(1)
+            if name in self.formulas:
+                v = self.evaluate(self.formulas[name], depth + 1)
+            else:
+                v = _number(self.values.get(name))
+            if v is None:
+                raise ValueError(name)
+            return f"({v!r})"
+        try:
+            e = re.sub(r"\bv_(\w+)", ref, expr)
+        except ValueError:
+            self.failed = True
+            return None
+        e = re.sub(r"\bPI\b", repr(math.pi), e).replace("^", "**")
+        if not re.fullmatch(r"[0-9eE+\-*/(). <>=!&|sqrt]*", e):
+            self.failed = True
+            return None
+        e = e.replace("&&", " and ").replace("||", " or ")
+        try:
+            return float(eval(e, {"__builtins__": {}}, {"sqrt": math.sqrt}))  # noqa: S307 (checked characters)
+        except Exception:
+            self.failed = True
+            return None
+
+
+def _number(s: str | None) -> float | None:
+    try:
+        return float(s) if s is not None else None
+    except ValueError:
+        return None
+
+
+def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
+              cwd: str | Path | None = None) -> DeckVariables:
+    """The index variables of `deck` and of every file it includes (include
+    paths resolved with the given and declared values, relative ones from the
+    run's folder `cwd`), with the values a run with `given` (-var name value) uses."""
+    deck = Path(deck).resolve()
+    base = Path(cwd) if cwd is not None else Path.cwd()
+    g = {k: str(v) for k, v in (given or {}).items()}
+    out = DeckVariables(deck, given=g)
+    r = _Resolver(g)
+
+    def walk(path: Path, depth: int = 0):
+        if depth > 10 or path in out.files:
+            return
+        out.files.append(path)
+        for line in _logical_lines(path.read_text(errors="replace")):
+            m = _VAR.match(line)
+            if m:
+                name, style, rest = m.groups()
+                if style == "index":
+                    if name not in out.declared:
+                        out.declared[name] = path
+                    if name not in r.values:
+                        r.failed = False
+                        r.values[name] = r.text(_unquote(rest))
+                        if r.failed:
+                            out.unresolved.append(name)
+                elif style == "string":
+                    r.values[name] = r.text(_unquote(rest))
+                else:
+                    r.formulas[name] = r.text(rest)
+                continue
+            m = _INCLUDE.match(line)
+            if m:
+                r.failed = False
+                target = r.text(_unquote(m.group(1)))
+                p = Path(target)
+                if not p.is_absolute():
+                    p = base / p
+                if r.failed or not p.exists():
+                    out.missing_includes.append(target)
+                else:
+                    walk(p.resolve(), depth + 1)
+
+    walk(deck)
+    out.values = r.values
+    return out

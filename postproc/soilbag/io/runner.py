@@ -7,7 +7,9 @@ Tests, the main job and the benchmarks all call :func:`run_deck`.
 """
 from __future__ import annotations
 
+import json
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -65,6 +67,66 @@ class DeckError(RuntimeError):
     pass
 
 
+def variables_from_pairs(pairs, what: str = "-var") -> dict[str, str]:
+    """(name, value) pairs as a dict; a repeated name is an error (LIGGGHTS
+    would keep the first and ignore the second without a word)."""
+    out: dict[str, str] = {}
+    for name, value in pairs:
+        if name in out:
+            raise DeckError(f"{what} {name} given twice ({out[name]} and {value}): give each variable once")
+        out[name] = value
+    return out
+
+
+def check_variables(deck: Path, variables: Mapping[str, object], cwd: Path, extra: Sequence[str] = ()):
+    """The deck's declared variables (soilbag.io.decks.read_deck) with these
+    values; DeckError for a name the deck and its includes do not declare, or a
+    name given twice (also through `extra` -var switches)."""
+    from .decks import read_deck
+    names = [str(n) for n in variables]
+    extra = list(extra)
+    for k, word in enumerate(extra):
+        if word in ("-var", "-v") and k + 1 < len(extra):
+            names.append(extra[k + 1])
+    seen = set()
+    for n in names:
+        if n in seen:
+            raise DeckError(f"deck {deck.name}: -var {n} given twice: give each variable once (LIGGGHTS keeps the "
+                            "first and ignores the second)")
+        seen.add(n)
+    info = read_deck(deck, {str(k): v for k, v in variables.items()}, cwd)
+    unknown = info.unknown(names)
+    if unknown:
+        listed = ", ".join(sorted(info.declared))
+        files = ", ".join(_short(f) for f in info.files)
+        missing = (f" (includes not found: {', '.join(info.missing_includes)})" if info.missing_includes else "")
+        raise DeckError(f"deck {deck.name}: no variable {', '.join(repr(u) for u in unknown)} in the deck or its "
+                        f"includes ({files}){missing}; LIGGGHTS would ignore it without a word. The deck's "
+                        f"variables: {listed}")
+    return info
+
+
+def _short(p: Path) -> str:
+    try:
+        return str(Path(p).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(p)
+
+
+def record_name(deck: Path) -> str:
+    """The run record's file name: run_<deck>.json (in.soilbag_cyclic -> run_soilbag_cyclic.json)."""
+    stem = deck.name[3:] if deck.name.startswith("in.") else deck.stem
+    return f"run_{stem}.json"
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def command(deck: str | os.PathLike, np: int = 1, variables: Mapping[str, object] | None = None,
             build: str | os.PathLike | None = None, extra: Sequence[str] = ()) -> list[str]:
     cmd = [str(mpirun_path()), "-np", str(np), str(driver_path(build)), "-in", str(deck)]
@@ -76,18 +138,26 @@ def command(deck: str | os.PathLike, np: int = 1, variables: Mapping[str, object
 def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
              variables: Mapping[str, object] | None = None, build: str | os.PathLike | None = None,
              check: bool = True, timeout: float | None = 600,
-             on_line: Callable[[str], None] | None = None, extra: Sequence[str] = ()) -> RunResult:
+             on_line: Callable[[str], None] | None = None, extra: Sequence[str] = (),
+             record: bool = True) -> RunResult:
     """Runs ``deck`` with ``np`` ranks in folder ``cwd`` (created if needed).
 
-    ``variables`` become ``-var name value`` switches.  ``on_line`` receives each
-    screen line as it arrives (progress display).  With ``check`` a failed run
-    raises :class:`DeckError` carrying the engine's ERROR lines.
+    ``variables`` become ``-var name value`` switches; each name must be a
+    variable the deck or its includes declare (``variable NAME index ...``),
+    else :class:`DeckError` before the run.  ``on_line`` receives each screen
+    line as it arrives (progress display).  With ``check`` a failed run raises
+    :class:`DeckError` carrying the engine's ERROR lines.  With ``record`` the
+    run's record goes to ``cwd/run_<deck>.json``: the command, the variables
+    given and the values of every declared variable the run used, ranks, wall
+    time, exit code, the package's commit.
     """
     cwd = Path(cwd)
     cwd.mkdir(parents=True, exist_ok=True)
     deck = Path(deck).resolve()
+    info = check_variables(deck, variables or {}, cwd, extra)
     cmd = command(deck, np, variables, build, extra)
     start = time.monotonic()
+    started = time.strftime("%Y-%m-%d %H:%M:%S")
     if on_line is None:
         proc = subprocess.run(cmd, cwd=cwd, capture_output=True, timeout=timeout,
                               stdin=subprocess.DEVNULL, **TEXT)
@@ -103,6 +173,14 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
             code = proc.wait(timeout=timeout)
         out, err = "".join(lines), ""
     result = RunResult(code, out, err, cwd, time.monotonic() - start, cmd)
+    if record:
+        rec = {"deck": str(deck), "command": " ".join(str(c) for c in cmd), "np": np, "cwd": str(cwd.resolve()),
+               "given": {str(k): str(v) for k, v in (variables or {}).items()}, "variables": info.record(),
+               "declared_in": {n: _short(f) for n, f in info.declared.items()},
+               "unresolved": info.unresolved, "started": started, "wall_s": result.wall_time, "returncode": code,
+               "errors": result.errors()[:5], "commit": _commit(),
+               "machine": f"{platform.node()}, {os.cpu_count()} cores"}
+        (cwd / record_name(deck)).write_text(json.dumps(rec, indent=1) + "\n")
     if check and code != 0:
         msgs = "\n".join(result.errors()) or result.output[-3000:]
         raise DeckError(f"deck {deck.name} failed (exit {code}) with {np} rank(s):\n{msgs}")
@@ -110,15 +188,32 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python3 -m soilbag deck -np N deck [name=value ...]``: run a deck here."""
+    """``python3 -m soilbag deck DECK [-np N] [--in FOLDER] [name=value ...]``: run a deck
+    through the driver under mpirun (in FOLDER, default here), checking every
+    variable against the deck's declarations and writing the run record
+    run_<deck>.json beside its outputs.  A deck that declares libdir gets the
+    package's decks/lib unless libdir is given."""
     import argparse
     p = argparse.ArgumentParser(description=main.__doc__)
     p.add_argument("deck")
-    p.add_argument("-np", type=int, default=1)
+    p.add_argument("-np", type=int, default=1, help="MPI ranks (1)")
+    p.add_argument("--in", dest="folder", default=".", help="folder to run in (created; default: here)")
+    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
     p.add_argument("vars", nargs="*", help="deck variables as name=value")
-    a = p.parse_args(argv)
-    variables = dict(v.split("=", 1) for v in a.vars)
-    res = run_deck(a.deck, Path.cwd(), a.np, variables, check=False, on_line=print)
+    a = p.parse_intermixed_args(argv)
+    bad = [v for v in a.vars if "=" not in v]
+    if bad:
+        p.error(f"variables are name=value, got {' '.join(bad)}")
+    try:
+        variables = variables_from_pairs((v.split("=", 1) for v in a.vars), "variable")
+        from .decks import read_deck
+        if "libdir" not in variables and "libdir" in read_deck(a.deck, {}, ROOT).declared:
+            variables["libdir"] = str(ROOT / "decks" / "lib")   # the package's includes from any folder
+        res = run_deck(a.deck, Path(a.folder), a.np, variables, build=a.build, check=False, on_line=print,
+                       timeout=None)
+    except DeckError as e:
+        print(f"soilbag deck: {e}", file=sys.stderr)
+        return 2
     return res.returncode
 
 
