@@ -1,7 +1,10 @@
 """The front door: ``python3 -m soilbag COMMAND [options]`` (``--help`` on each).
 
-    run        the paper's cyclic test end to end (the main job, ``make run``)
+    run        the paper's cyclic test end to end (the main job, ``make run``), any bag
     generate   write a bag (or a stack of bags, or a biaxial sample) as a LIGGGHTS data file
+               with its scene description
+    post       tables, figures, report and summary.json of a run folder
+    compare    runs side by side: metrics with differences, overlaid figures, what differs
     deck       run one deck through the driver under mpirun, here
     biaxial    the biaxial tests of the soil alone: phi_s, c_s (``make biaxial``)
     stability  the stiff and extreme cases (``make stability``)
@@ -13,8 +16,12 @@ import importlib
 import sys
 
 COMMANDS = {
-    "run": ("soilbag.studies.paper", "the paper's cyclic test end to end (the main job, make run)"),
-    "generate": ("soilbag.io.generator", "write a bag, a stack of bags or a biaxial sample as a data file"),
+    "run": ("soilbag.studies.paper", "the paper's cyclic test end to end, any bag (the main job, make run)"),
+    "generate": ("soilbag.io.generator", "write a bag, a stack of bags or a biaxial sample as a data file, "
+                 "with its scene description"),
+    "post": ("soilbag.presentation.post", "tables, figures, report and summary.json of one run folder"),
+    "compare": ("soilbag.presentation.compare", "runs side by side: metrics with differences, overlaid "
+                "figures, what differs between their scenes and variables"),
     "deck": ("soilbag.io.runner", "run one deck through the driver under mpirun, here"),
     "biaxial": ("soilbag.studies.biaxial", "the biaxial tests of the soil alone: phi_s, c_s (make biaxial)"),
     "stability": ("soilbag.studies.stability", "the stiff and extreme cases (make stability)"),

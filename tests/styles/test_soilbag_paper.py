@@ -4,9 +4,11 @@ that real run.
 
 Independent answers: static equilibrium of the bag between the plates (top and
 bottom plate forces equal at the holds), the chain's series-spring identity
-(mean bond tension = kbar_n Abar dL / n), containment (no soil disk outside its
-bag), the fabric and porosity from the dumped contacts and radii, and the
-paper's formulas (Eq. 4 against Eq. 4 re-evaluated by hand from the outputs).
+(mean bond tension = kbar_n Abar dL / n, n counted in the data file),
+containment (no soil disk outside its bag), the fabric and porosity from the
+dumped contacts and radii, and the paper's formulas (Eq. 4 against Eq. 4
+re-evaluated by hand from the outputs).  The geometry comes from the
+generator's scene description only: the decks get no -var B/H/d_bag.
 """
 from __future__ import annotations
 
@@ -18,17 +20,16 @@ import numpy as np
 import pytest
 
 from soilbag.analysis import cyclic as an
-from soilbag.presentation import figures
 from soilbag.analysis.prep import summarize
 from soilbag.io.readers import read_table
-from soilbag.presentation.report import write_report
 from soilbag.io.runner import ROOT, run_deck
+from soilbag.presentation import figures
+from soilbag.presentation.report import write_report
 
-GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
-PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150, **GEOM}
+PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150}
 TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.05, "every": 1000,
-        "r_dom": 0.012, "x_side": 0.05, **GEOM}
+        "r_dom": 0.012, "x_side": 0.05}
 
 
 def prepare(folder: Path, ranks: int) -> None:
@@ -51,9 +52,9 @@ def paper_run(request, tmp_path_factory):
 
 def test_prepared_sample(paper_run):
     folder, _ = paper_run
-    s = summarize(folder, **GEOM)
+    s = summarize(folder)
     assert s.force_ratio < 1e-4
-    assert s.outside == 0
+    assert s.outside == 0 and s.leak_outside == 0 and s.leak_stretched == 0
     assert s.porosity == pytest.approx(0.18, abs=0.005)     # the generator's target, inner area of the stadium
     assert s.coordination > 2.0
     state = np.loadtxt(folder / "prep_state.txt")
@@ -62,19 +63,20 @@ def test_prepared_sample(paper_run):
 
 def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
     folder, _ = paper_run
-    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    run = an.Run.load(folder)
+    assert run.geometry.n_bonds == _bonds(folder)
     d = run.data
     # quasi-static: over the end of the preload and the hold at the peak the floor carries what the top
     # plate applies (the mean over the phase's last outputs: the bag still creeps and rings a little)
     for mask in (run.phase == 1, run.phase == 3):
         i = np.nonzero(mask)[0][-5:]
         assert len(i) == 5
-        assert d["F_floor[N]"][i].mean() == pytest.approx(d["F_top[N]"][i].mean(), rel=0.03)
+        assert d["F_floor[N/m]"][i].mean() == pytest.approx(d["F_top[N/m]"][i].mean(), rel=0.03)
     # series chain: mean bond tension = kbar_n Abar (L - L0) / n while no bond is slack
     k_bond = 1e8 * 2 * 0.0025
     taut = d["slack[-]"] == 0
     assert taut.mean() > 0.5
-    np.testing.assert_allclose(d["T_mean[N]"][taut], k_bond * d["dL[m]"][taut] / run.geometry.n_bonds,
+    np.testing.assert_allclose(d["T_mean[N/m]"][taut], k_bond * d["dL[m]"][taut] / _bonds(folder),
                                rtol=1e-6, atol=1e-6)
     # the load program happened: strain at the peak, plastic strain after unloading
     (m,) = an.cycles(run)
@@ -85,21 +87,22 @@ def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
 
 def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
     folder, _ = paper_run
-    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    run = an.Run.load(folder)
     d = read_table(folder / "cyclic.txt")
     sxx, syy = an.eq4_stress(run)
     i = int(np.argmax(d["sigma_plate[Pa]"]))
-    assert syy[i] == pytest.approx(d["sigma_plate[Pa]"][i] + 2 * d["T_mean[N]"][i] / d["width[m]"][i])
-    assert sxx[i] == pytest.approx(2 * d["T_mean[N]"][i] / d["height[m]"][i])
+    assert syy[i] == pytest.approx(d["sigma_plate[Pa]"][i] + 2 * d["T_mean[N/m]"][i] / d["width[m]"][i])
+    assert sxx[i] == pytest.approx(2 * d["T_mean[N/m]"][i] / d["height[m]"][i])
     tc = an.tension_at_peaks(run)[0]
     r0, l0 = 0.03, 0.14
     e = tc.strain
-    assert tc.T_eq15 == pytest.approx(run.geometry.k_bag * (np.pi * e * e * r0 + 2 * e * l0) / (1 - e))
+    k = 1e8 * 0.005 / _bonds(folder)                     # kbar_n Abar / n, Abar = d_bag x 1 m
+    assert tc.T_eq15 == pytest.approx(k * (np.pi * e * e * r0 + 2 * e * l0) / (1 - e))
 
 
 def test_snapshots_figures_and_report(paper_run, tmp_path):
     folder, ranks = paper_run
-    run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
+    run = an.Run.load(folder)
     assert sorted(run.snapshots) == [0, 1, 2, 3]
     contacts, atoms, bonds = run.snapshot(2)
     assert len(bonds["f_bag[10]"]) == run.geometry.n_bonds
@@ -113,11 +116,9 @@ def test_snapshots_figures_and_report(paper_run, tmp_path):
     for p in figs.values():
         assert p.stat().st_size > 10000                      # a real picture, not an empty canvas
 
-    class Prep:
-        seed, rejected, wall_time = 3, [], 0.0
-        summary = summarize(folder, **GEOM)
-    report = write_report(tmp_path / "report.md", Prep, {"smooth": run}, {"smooth": 1.0}, figs,
-                          {"phi_deg": 24.0, "c_Pa": 0.0, "provenance": "test value"}, ranks, 1.0, "test", {})
+    report = write_report(tmp_path / "report.md", {"smooth": run}, figs,
+                          {"phi_deg": 24.0, "c_Pa": 0.0, "provenance": "test value"}, prep=summarize(folder),
+                          prep_info={"seed": 3})
     text = report.read_text()
     for heading in ("## The paper's findings, tested", "## Tension at the load peaks", "## Per-cycle metrics"):
         assert heading in text
@@ -125,5 +126,6 @@ def test_snapshots_figures_and_report(paper_run, tmp_path):
 
 
 def _bonds(folder: Path) -> int:
-    line = (folder / "bag.chains").read_text().split('"')[1].split()
-    return int(line[3]) - int(line[2]) + 1
+    """Bonds of the closed chain: the bag particles (type 1) in the data file."""
+    lines = (folder / "bag.data").read_text().split("Atoms")[1].strip().splitlines()
+    return sum(1 for l in lines if l.split()[1] == "1")

@@ -19,12 +19,13 @@ import pytest
 from soilbag.analysis.prep import summarize
 from soilbag.io.readers import read_dump, read_table
 from soilbag.io.runner import ROOT, run_deck
+from soilbag.io.scene import load as load_scene
 
-GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
-GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3", "--bags", "2"]
-PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, **GEOM}
+D_BAG, H = 0.005, 0.06
+GEN = ["--B", "0.2", "--H", str(H), "--count", "100", "--seed", "3", "--bags", "2"]
+PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4}
 TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 2e4, "hold_peak": 0.05, "every": 1000,
-        "r_dom": 0.012, "x_side": 0.05, **GEOM}
+        "r_dom": 0.012, "x_side": 0.05}
 KN_BW = 9.9e6
 
 
@@ -33,7 +34,8 @@ def stack(tmp_path_factory):
     folder = tmp_path_factory.mktemp("stack")
     subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
-    assert "variable nbags index 2" in (folder / "bag.chains").read_text()
+    scene = load_scene(folder)
+    assert scene.nbags == 2 and scene.chains == [(1, 92), (93, 184)] and scene.pitch == pytest.approx(H + D_BAG)
     run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=2, timeout=600,
              variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})
     res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=2, timeout=600,
@@ -43,7 +45,7 @@ def stack(tmp_path_factory):
 
 
 def test_prepared_stack_keeps_its_soil_in_two_bags(stack):
-    s = summarize(stack, **GEOM)
+    s = summarize(stack)
     assert s.n_bag == 184 and s.n_soil == 200
     assert s.outside == 0
     assert s.porosity == pytest.approx(0.18, abs=0.005)
@@ -53,21 +55,21 @@ def test_prepared_stack_keeps_its_soil_in_two_bags(stack):
 def test_stack_equilibrium_and_plate_contact_at_the_peak(stack):
     d = read_table(stack / "cyclic.txt")
     hold = d["phase[-]"] == 3
-    top, floor = d["F_top[N]"][hold][-3:], d["F_floor[N]"][hold][-3:]
-    assert np.all(np.abs(top / d["target[N]"][hold][-3:] - 1) < 0.03)
+    top, floor = d["F_top[N/m]"][hold][-3:], d["F_floor[N/m]"][hold][-3:]
+    assert np.all(np.abs(top / d["target[N/m]"][hold][-3:] - 1) < 0.03)
     assert np.all(np.abs(floor / top - 1) < 0.1)
     # the plates rest on the outer bag particles: gap - d_bag = extent of the centres + overlaps
     gap, height = d["gap[m]"][hold][-1], d["height[m]"][hold][-1]
     overlaps = 2 * top[-1] / KN_BW
-    assert abs((gap - GEOM["d_bag"]) - height) < overlaps + 1e-4
+    assert abs((gap - D_BAG) - height) < overlaps + 1e-4
     # the strain of a stack: of both bags' centrelines together
-    eps = 1 - (d["gap[m]"] - 2 * GEOM["d_bag"]) / (2 * GEOM["H"])
+    eps = 1 - (d["gap[m]"] - 2 * D_BAG) / (2 * H)
     assert np.allclose(d["strain[-]"], eps, atol=1e-12)
 
 
 def test_bags_in_series_carry_the_same_tension(stack):
     snaps = read_table(stack / "snapshots.txt")
-    peak = int(np.argmax(snaps["target[N]"]))
+    peak = int(np.argmax(snaps["target[N/m]"]))
     bonds = read_dump(stack / f"snap_{peak}_bonds.dump")[-1]
     chain, tension = bonds["f_bag[2]"], bonds["f_bag[10]"]
     t1, t2 = tension[chain == 1].mean(), tension[chain == 2].mean()

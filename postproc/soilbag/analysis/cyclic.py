@@ -6,13 +6,17 @@ figures are in `figures.py`, the report in `report.py`.
 """
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..io.decks import deck_variables
 from ..io.readers import read_dump, read_table
+from ..io.scene import Scene, SceneError
+from ..io.scene import load as load_scene
 from ..model import formulas as f
 from ..model.geometry import Stadium
 from .metrics import CycleMetrics, per_cycle
@@ -22,14 +26,35 @@ LOADING, HOLD_PEAK, UNLOADING = 2, 3, 4
 
 @dataclass
 class Geometry:
-    """The generated bag (the paper's defaults)."""
-    B: float = 0.40
-    H: float = 0.10
-    d_bag: float = 0.005
-    n_bonds: int = 180
-    pb_kn: float = 1e8          # N/m^3
-    lam: float = 1.0            # bond radius multiplier
+    """The bag of a run, from its scene description (soilbag.io.scene) and the
+    bond stiffness the run used: every quantity Eqs. 4-16 need.  No defaults:
+    the paper's bag is one scene among others."""
+    B: float
+    H: float
+    d_bag: float
+    n_bonds: int                # bonds per bag
+    pb_kn: float                # N/m^3, the bonds' normal stiffness per unit area
+    nbags: int = 1
+    lam: float = 1.0            # bond radius multiplier (fix bag/chain's lambda; the decks keep 1)
     thickness: float = 1.0      # m
+    pb_kn_source: str = "given"
+
+    @classmethod
+    def of(cls, scene: Scene, variables: dict | None) -> "Geometry":
+        """The geometry of `scene` with pb_kn from the run's recorded variables;
+        without a record, the default of the scene's materials include (said so
+        in `pb_kn_source`: a -var pb_kn of an unrecorded run is not seen)."""
+        if variables and "pb_kn" in variables:
+            pb_kn, source = float(variables["pb_kn"]), "the run record"
+        else:
+            declared = deck_variables(Path(scene.materials))
+            if "pb_kn" not in declared:
+                raise SceneError(f"no pb_kn: the run has no record of its variables and the scene's materials "
+                                 f"include {scene.materials} declares none")
+            pb_kn = declared["pb_kn"]
+            source = (f"the default of {Path(scene.materials).name} (the run has no record of its variables: a "
+                      "-var pb_kn would not be seen; run decks through `python3 -m soilbag deck`)")
+        return cls(scene.B, scene.H, scene.d_bag, scene.n_bonds, pb_kn, scene.nbags, pb_kn_source=source)
 
     @property
     def stadium(self) -> Stadium:
@@ -45,30 +70,128 @@ class Geometry:
         return self.stadium.l0
 
     @property
+    def area0(self) -> float:
+        """S0 of one bag (Eq. 9)."""
+        return f.area0(self.r0, self.l0)
+
+    @property
     def k_bag(self) -> float:
         """Eq. 15's bag stiffness: kbar_n Abar / n, Abar = 2 lambda R t (N/m per metre)."""
         return f.chain_stiffness(self.pb_kn * 2 * self.lam * 0.5 * self.d_bag * self.thickness, self.n_bonds)
 
 
+# Columns of tables written before forces per metre were labelled N/m (and energies J/m)
+LEGACY_COLUMNS = {"target[N]": "target[N/m]", "F_top[N]": "F_top[N/m]", "F_floor[N]": "F_floor[N/m]",
+                  "T_mean[N]": "T_mean[N/m]", "T_min[N]": "T_min[N/m]", "T_max[N]": "T_max[N/m]",
+                  "E_kin[J]": "E_kin[J/m]", "E_diss[J]": "E_diss[J/m]"}
+
+
+def read_run_table(path: Path) -> dict[str, np.ndarray]:
+    """read_table with the legacy labels of forces and energies per metre renamed."""
+    return {LEGACY_COLUMNS.get(k, k): v for k, v in read_table(path).items()}
+
+
+def run_record(folder: Path, deck: str = "soilbag_cyclic") -> dict | None:
+    """The run record the runner wrote (run_<deck>.json), or None."""
+    p = Path(folder) / f"run_{deck}.json"
+    return json.loads(p.read_text()) if p.exists() else None
+
+
+@dataclass
+class Leaks:
+    """Soil outside the bag and over-stretched bonds in a run's outputs: the
+    table's columns (at every output row) and the leak events (fix bag/chain's
+    leak_file: one record per particle or bond, at its first detection)."""
+    outside_max: int                 # largest number of soil disks outside every bag at one output
+    outside_end: int                 # at the last output
+    stretched_max: int               # bonds beyond the leak limit
+    strain_max: float                # largest bond strain over the run [-]
+    events: list[dict]               # {step, kind, id, id1, id2, x, y, strain, limit, t, cycle, phase}
+    recorded: bool                   # the outputs carry the leak columns
+
+    @property
+    def particles(self) -> list[dict]:
+        return [e for e in self.events if e["kind"] == 1]
+
+    @property
+    def bonds(self) -> list[dict]:
+        return [e for e in self.events if e["kind"] == 2]
+
+    @property
+    def any(self) -> bool:
+        return self.outside_max > 0 or self.stretched_max > 0 or bool(self.events)
+
+
+def read_leak_events(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    tab = read_table(path)
+    keys = {"step[-]": "step", "kind[-]": "kind", "id[-]": "id", "id1[-]": "id1", "id2[-]": "id2", "x[m]": "x",
+            "y[m]": "y", "strain[-]": "strain", "limit[-]": "limit"}
+    n = len(tab["step[-]"])
+    out = []
+    for i in range(n):
+        e = {v: float(tab[k][i]) for k, v in keys.items()}
+        for k in ("step", "kind", "id", "id1", "id2"):
+            e[k] = int(e[k])
+        out.append(e)
+    return out
+
+
 @dataclass
 class Run:
-    """One cyclic run: its time series and snapshots."""
+    """One cyclic run: its time series, snapshots, scene, record and leaks."""
     folder: Path
     data: dict[str, np.ndarray]
     geometry: Geometry
+    scene: Scene | None = None
+    record: dict | None = None
     snapshots: dict[int, dict] = field(default_factory=dict)
+    leaks: Leaks | None = None
 
     @classmethod
     def load(cls, folder: str | Path, geometry: Geometry | None = None) -> "Run":
+        """The run in `folder` (cyclic.txt of decks/soilbag_cyclic); the geometry
+        from the folder's scene description (SceneError without one) unless
+        given."""
         folder = Path(folder)
-        run = cls(folder, read_table(folder / "cyclic.txt"), geometry or Geometry())
-        table = folder / "snapshots.txt"
-        if table.exists() and table.read_text().strip().count("\n") >= 1:
-            s = read_table(table)
-            for k, t, target, sig, eps in zip(s["snapshot[-]"], s["t[s]"], s["target[N]"], s["sigma_plate[Pa]"],
+        table = folder / "cyclic.txt"
+        if not table.exists():
+            raise FileNotFoundError(f"{folder}: no cyclic.txt (the output of decks/soilbag_cyclic)")
+        rec = run_record(folder)
+        sc = load_scene(folder) if geometry is None else None
+        geo = geometry or Geometry.of(sc, rec.get("variables") if rec else None)
+        run = cls(folder, read_run_table(table), geo, sc, rec)
+        snaps = folder / "snapshots.txt"
+        if snaps.exists() and snaps.read_text().strip().count("\n") >= 1:
+            s = read_run_table(snaps)
+            for k, t, target, sig, eps in zip(s["snapshot[-]"], s["t[s]"], s["target[N/m]"], s["sigma_plate[Pa]"],
                                               s["strain[-]"]):
                 run.snapshots[int(k)] = {"t": t, "target": target, "sigma": sig, "strain": eps}
+        run.leaks = run._leaks()
         return run
+
+    def _leaks(self) -> Leaks:
+        d = self.data
+        recorded = "outside[-]" in d
+        events = read_leak_events(self.folder / "leaks.txt")
+        steps = d["step[-]"]
+        for e in events:
+            i = int(np.clip(np.searchsorted(steps, e["step"]), 0, len(steps) - 1))
+            e.update(t=float(d["t[s]"][i]), cycle=int(self.cycle[i]), phase=int(self.phase[i]))
+        if not recorded:
+            return Leaks(0, 0, 0, float("nan"), events, False)
+        return Leaks(int(d["outside[-]"].max()), int(d["outside[-]"][-1]), int(d["stretched[-]"].max()),
+                     float(d["strain_max[-]"].max()), events, True)
+
+    @property
+    def variables(self) -> dict:
+        """The deck variables the run used (its record), {} when not recorded."""
+        return dict(self.record.get("variables", {})) if self.record else {}
+
+    @property
+    def label(self) -> str:
+        return self.folder.name
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.data[key]
@@ -83,7 +206,12 @@ class Run:
 
     @property
     def tension(self) -> np.ndarray:
-        return self.data["T_mean[N]"]
+        return self.data["T_mean[N/m]"]
+
+    @property
+    def area_per_bag(self) -> np.ndarray:
+        """The enclosed area of one bag (the fix sums over the bags of a stack)."""
+        return self.data["area[m^2]"] / self.geometry.nbags
 
     @property
     def cycle(self) -> np.ndarray:
@@ -92,6 +220,11 @@ class Run:
     @property
     def phase(self) -> np.ndarray:
         return self.data["phase[-]"].astype(int)
+
+    @property
+    def peak_target(self) -> float:
+        """The load program's largest target force [N/m]."""
+        return float(self.data["target[N/m]"].max())
 
     def loading(self, cycle: int | None = None) -> np.ndarray:
         m = self.phase == LOADING
@@ -129,7 +262,7 @@ def tension_prediction(run: Run, eps: np.ndarray | None = None) -> dict[str, np.
     g = run.geometry
     e = run.strain if eps is None else eps
     constant = f.tension(e, g.r0, g.l0, g.k_bag)
-    measured = g.k_bag * f.elongation_measured_area(e, g.r0, g.l0, run["area[m^2]"])
+    measured = g.k_bag * f.elongation_measured_area(e, g.r0, g.l0, run.area_per_bag)
     return {"constant_area": constant, "measured_area": measured}
 
 
@@ -140,7 +273,7 @@ class TensionComparison:
     T_dem: float
     T_eq15: float           # constant area
     T_eq15_area: float      # measured area
-    area_change: float      # (S - S0)/S0 at the peak, S0 of the generated stadium (Eq. 9)
+    area_change: float      # (S - S0)/S0 at the peak, S0 of the generated stadium (Eq. 9), per bag
     T_start: float          # DEM tension at the start of the test (from the preparation)
 
     @property
@@ -160,12 +293,12 @@ class TensionComparison:
 
 def tension_at_peaks(run: Run) -> list[TensionComparison]:
     pred = tension_prediction(run)
-    s0 = f.area0(run.geometry.r0, run.geometry.l0)
+    s0 = run.geometry.area0
     out = []
     for i in run.peaks():
         out.append(TensionComparison(int(run.cycle[i]), float(run.strain[i]), float(run.tension[i]),
                                      float(pred["constant_area"][i]), float(pred["measured_area"][i]),
-                                     float(run["area[m^2]"][i] / s0 - 1), float(run.tension[0])))
+                                     float(run.area_per_bag[i] / s0 - 1), float(run.tension[0])))
     return out
 
 

@@ -4,6 +4,9 @@ inside it, written as a LIGGGHTS data file (atom_style granular).  Also the
 rectangular sample of the same soil alone for the biaxial test
 (decks/biaxial, docs/biaxial.md).
 
+Beside the data file it writes the scene description (``scene.json``) and the
+same values as a deck include (``scene.in``): soilbag.io.scene.
+
 Conventions (docs/sample_preparation.md):
 * The bag particles' centres lie on the stadium of width B and height H:
   r0 = H/2, l0 = B - H, perimeter L0 = 2 pi r0 + 2 l0 (paper Eq. 8), enclosed
@@ -35,6 +38,10 @@ from pathlib import Path
 import numpy as np
 
 from ..model.geometry import Rectangle, Stadium, default_bag_count
+from .runner import ROOT
+from .scene import Scene, provenance
+
+MATERIALS = ROOT / "decks" / "lib" / "materials_paper.in"
 
 
 @dataclass
@@ -233,15 +240,6 @@ def write_growth(p: Particles, path: Path, soil_type: int = 2) -> None:
     path.write_text(f"# id d_final[m] of the soil disks\n{len(ids)}\n{rows}\n")
 
 
-def write_chains(p: Particles, path: Path) -> None:
-    """Deck include that sets `chains`, the chain specification of fix bag/chain
-    for the bags of this data file (one closed chain of consecutive IDs per bag)."""
-    spec = " ".join(f"chain ids {a} {b} closed" for a, b in p.chains)
-    path.write_text(f'# bag chains of {path.with_suffix(".data").name} (fix bag/chain syntax) and their number\n'
-                    f'variable chains index "{spec}"\n'
-                    f'variable nbags index {len(p.chains)}\n')
-
-
 def write_rectangle(spec: SampleSpec, seed: int, out: Path) -> tuple[Particles, Rectangle]:
     """Writes a biaxial sample: <out> (data), .growth (final diameters), .walls (wall planes)."""
     p, rect = rectangle_sample(spec, seed)
@@ -256,26 +254,64 @@ def write_rectangle(spec: SampleSpec, seed: int, out: Path) -> tuple[Particles, 
     return p, rect
 
 
+def scene_of(specs: list[BagSpec], p: Particles, seed: int, box, materials: Path, data: Path,
+             argv: list[str] | None = None) -> Scene:
+    """The scene description of bags built from `specs` (equal bags, stacked)."""
+    s0 = specs[0]
+    soil = p.type == 2
+    return Scene(B=s0.width, H=s0.height, d_bag=s0.d_bag, n_bag=p.chains[0][1] - p.chains[0][0] + 1,
+                 nbags=len(specs), pitch=(specs[1].yc - s0.yc) if len(specs) > 1 else s0.height + s0.d_bag,
+                 xc=s0.xc, yc=s0.yc, chains=list(p.chains), soil_count=s0.count, d_min=s0.d_min, d_max=s0.d_max,
+                 porosity=s0.porosity, start_scale=s0.start_scale,
+                 soil_d_final=(float(p.d_final[soil].min()), float(p.d_final[soil].max())), seed=seed,
+                 materials=str(materials), data=data.name, growth=data.with_suffix(".growth").name,
+                 box=[[float(box[0]), float(box[1])], [float(box[2]), float(box[3])],
+                      [-0.5 * s0.d_bag, 0.5 * s0.d_bag]],
+                 atoms=len(p), written_by=provenance(argv))
+
+
+def _check_options(a: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    for name in ("B", "H", "d_bag", "d_min", "d_max", "porosity", "aspect", "width"):
+        v = getattr(a, name)
+        if v is not None and not math.isfinite(v):
+            parser.error(f"--{name.replace('_', '-')} must be a finite number, got {v}")
+    for name, low in (("n_bag", 3), ("count", 1), ("bags", 1)):
+        v = getattr(a, name)
+        if v is not None and v < low:
+            parser.error(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
+    if not a.d_bag > 0:
+        parser.error(f"--d-bag must be > 0, got {a.d_bag}")
+
+
 def main(argv: list[str] | None = None) -> int:
-    a = argparse.ArgumentParser(description="Write a 2D soilbag (or, with --rectangle, a rectangular "
-                                "sample of its soil for the biaxial test) as a LIGGGHTS data file.")
-    a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m")
-    a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m")
-    a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m")
-    a.add_argument("--n-bag", type=int, default=None, help="bag particles (default: paper spacing ratio)")
+    a = argparse.ArgumentParser(description="Write a 2D soilbag, or a stack of bags, as a LIGGGHTS data file with "
+                                "its scene description (scene.json and the deck include scene.in beside it; "
+                                "docs/your_own_bag.md), or, with --rectangle, a rectangular sample of its soil for "
+                                "the biaxial test.")
+    a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m (default: the paper's 0.40)")
+    a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m (default: the paper's 0.10)")
+    a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m (default 0.005)")
+    a.add_argument("--n-bag", type=int, default=None,
+                   help="bag particles per bag (default: the paper's spacing ratio, 180 for its bag)")
     a.add_argument("--count", type=int, default=None, help="soil particles per bag (479) or in the rectangle (800)")
-    a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m")
-    a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m")
-    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag or rectangle")
-    a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching")
-    a.add_argument("--seed", type=int, default=1, help="random seed")
-    a.add_argument("--out", type=Path, required=True, help="data file to write")
+    a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m (0.004)")
+    a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m (0.016)")
+    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag or rectangle (0.18)")
+    a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching (1)")
+    a.add_argument("--seed", type=int, default=1, help="random seed (1)")
+    a.add_argument("--materials", type=Path, default=MATERIALS,
+                   help=f"contact and bond parameters the decks include (default {MATERIALS.relative_to(ROOT)})")
+    a.add_argument("--out", type=Path, required=True,
+                   help="data file to write (its folder is created; scene.json, scene.in and <name>.growth go "
+                        "beside it)")
     r = a.add_argument_group("rectangular sample (biaxial test)")
     r.add_argument("--rectangle", action="store_true", help="write a rectangular soil sample instead of bags")
     r.add_argument("--aspect", type=float, default=2.0, help="height / width of the rectangle")
     r.add_argument("--width", type=float, default=None,
                    help="rectangle width, m (default: disks of the bag soil's size, from --B --H --d-bag)")
     args = a.parse_args(argv)
+    _check_options(args, a)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.rectangle:
         bag = BagSpec(args.B, args.H, args.d_bag)
         spec = SampleSpec(args.count or 800, args.aspect, args.width, args.d_min, args.d_max, args.porosity,
@@ -285,10 +321,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.out}: {len(p)} disks in {rect.width:.4f} x {rect.height:.4f} m, "
               f"diameters {1e3 * d.min():.2f}-{1e3 * d.max():.2f} mm")
         return 0
+    materials = args.materials.resolve()
+    if not materials.is_file():
+        a.error(f"--materials {args.materials}: no such file")
     args.count = args.count or 479
     specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
                      args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
-    p = build(specs, args.seed)
+    try:
+        p = build(specs, args.seed)
+    except (ValueError, RuntimeError) as e:
+        a.error(str(e))
     # The box must hold the bag flattened under load: at a vertical strain of 0.6
     # the constant-area shape (Eqs. 13, 10) is about 2.3 B wide for the paper's bag.
     margin = 2 * args.d_bag
@@ -297,8 +339,9 @@ def main(argv: list[str] | None = None) -> int:
     box = (-half_width, half_width, -0.5 * args.H - margin, top + margin)
     write_data(p, args.out, box, args.d_bag, f"soilbag B={args.B} H={args.H} bags={args.bags} seed={args.seed}")
     write_growth(p, args.out.with_suffix(".growth"))
-    write_chains(p, args.out.with_suffix(".chains"))
-    print(f"{args.out}: {len(p)} atoms, chains {p.chains}")
+    scene = scene_of(specs, p, args.seed, box, materials, args.out, argv)
+    js, inc = scene.write(args.out.parent)
+    print(f"{args.out}: {len(p)} atoms, chains {p.chains}; scene: {js}, deck include {inc}")
     return 0
 
 

@@ -1,5 +1,7 @@
 """Figures like the paper's (Figs. 5-9, 12) from cyclic runs; each function
-writes one PNG and returns its path."""
+writes one PNG and returns its path.  Titles come from the data (the snapshot's
+plate stress, the run's folder and bag), axes carry units; forces are per metre
+of thickness (N/m)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,8 +15,15 @@ from matplotlib.collections import LineCollection  # noqa: E402
 
 from ..analysis import cyclic as an  # noqa: E402
 
-SNAP_TITLES = {1: "loading, 10 kPa", 2: "loading, 60 kPa (peak)", 3: "unloading, 10 kPa"}
+SNAP_STATES = {1: "loading", 2: "peak", 3: "unloading"}
 CYCLE_COLOURS = ["#999999", "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b"]
+
+
+def run_name(run: an.Run) -> str:
+    """The run as a figure names it: its folder and its bag."""
+    g = run.geometry
+    stack = f"{g.nbags} bags " if g.nbags > 1 else ""
+    return f"{run.folder.name}: {stack}B = {g.B:g} m, H = {g.H:g} m, peak {run.peak_target / g.B / 1e3:.3g} kPa"
 
 
 def _save(fig, path: Path) -> Path:
@@ -23,10 +32,14 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _bag_outline(ax, atoms, colour="#3060c0"):
-    bag = atoms["type"] == 1
-    x, y = atoms["x"][bag], atoms["y"][bag]
-    ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], "-", color=colour, lw=0.8)
+def _bag_outline(ax, atoms, chains=None, colour="#3060c0"):
+    """The closed polygon of each bag's particle centres (atoms sorted by ID;
+    `chains`: the scene's ID ranges, one bag when not given)."""
+    ids = atoms["id"].astype(int)
+    for a, b in chains or [(int(ids[atoms["type"] == 1].min()), int(ids[atoms["type"] == 1].max()))]:
+        m = (ids >= a) & (ids <= b)
+        x, y = atoms["x"][m], atoms["y"][m]
+        ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], "-", color=colour, lw=0.8)
 
 
 def force_chains(run: an.Run, out: Path) -> Path:
@@ -63,10 +76,11 @@ def force_chains(run: an.Run, out: Path) -> Path:
         ax.set_aspect("equal")
         ax.autoscale()
         snap = run.snapshots[k]
-        ax.set_title(f"({'abc'[k - 1]}) {SNAP_TITLES[k]}: plate stress {snap['sigma'] / 1e3:.1f} kPa, "
+        ax.set_title(f"({'abc'[k - 1]}) cycle 1, {SNAP_STATES[k]}: plate stress {snap['sigma'] / 1e3:.1f} kPa, "
                      f"strain {snap['strain']:.3f}", fontsize=9)
         ax.set_ylabel("y [m]")
     axes[-1, 0].set_xlabel("x [m]")
+    fig.suptitle(run_name(run), fontsize=10)
     fig.colorbar(lc, ax=axes[:, 0], label="contact force [N/m]", shrink=0.8, pad=0.01)
     fig.colorbar(blc, ax=axes[:, 0], label="bag tension [N/m]", shrink=0.8, pad=0.01)
     return _save(fig, out)
@@ -83,13 +97,16 @@ def displacement_vectors(run: an.Run, out: Path) -> Path:
         q = ax.quiver(x, y, dx, dy, mag, cmap="viridis", angles="xy", scale_units="xy",
                       scale=max(mag.max(), 1e-12) / 0.02, width=0.002)
         _, a, _ = run.snapshot(k)
-        _bag_outline(ax, a)
+        _bag_outline(ax, a, run.scene.chains if run.scene else None)
         ax.set_aspect("equal")
         ax.autoscale()
         snap = run.snapshots[k]
-        ax.set_title(f"({'abc'[k - 1]}) {SNAP_TITLES[k]}: max displacement {1e3 * mag.max():.1f} mm "
-                     "(arrows scaled to 20 mm for the largest)", fontsize=9)
+        ax.set_title(f"({'abc'[k - 1]}) cycle 1, {SNAP_STATES[k]} at {snap['sigma'] / 1e3:.1f} kPa: max displacement "
+                     f"{1e3 * mag.max():.1f} mm (arrows scaled to 20 mm for the largest)", fontsize=9)
+        ax.set_ylabel("y [m]")
         fig.colorbar(q, ax=ax, label="displacement [m]", pad=0.01)
+    axes[-1, 0].set_xlabel("x [m]")
+    fig.suptitle(run_name(run), fontsize=10)
     return _save(fig, out)
 
 
@@ -107,6 +124,7 @@ def tension_strain(run: an.Run, out: Path) -> Path:
             label="Eq. 10-11, 15 with the measured area (1st loading)")
     ax.set_xlabel("vertical strain of the bag [-]")
     ax.set_ylabel("bag tension T [N/m]")
+    ax.set_title(run_name(run), fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return _save(fig, out)
@@ -128,13 +146,15 @@ def soil_stresses(run: an.Run, out: Path) -> Path:
         a.set_ylabel(f"{lab} [kPa]")
         a.grid(alpha=0.3)
     ax[0].legend(fontsize=7, ncol=2)
+    ax[0].set_title(run_name(run), fontsize=9)
     ax[1].set_xlabel("time since the start of the test [s]")
     return _save(fig, out)
 
 
 def hysteresis(runs: list[tuple[str, an.Run]], out: Path) -> Path:
     """Figs. 9 and 12: plate stress against vertical strain, one colour per cycle;
-    one panel per run (smooth plates, plate friction)."""
+    one panel per run (smooth plates, plate friction), titled by the caller's
+    label and the run."""
     fig, axes = plt.subplots(1, len(runs), figsize=(6 * len(runs), 4.5), constrained_layout=True, squeeze=False,
                              sharey=True)
     for ax, (title, run) in zip(axes[0], runs):
@@ -147,7 +167,7 @@ def hysteresis(runs: list[tuple[str, an.Run]], out: Path) -> Path:
             ax.plot(run.strain[idx], run.stress[idx] / 1e3, color=CYCLE_COLOURS[min(c, len(CYCLE_COLOURS) - 1)],
                     label="preload" if c == 0 else f"cycle {c}")
         ax.set_xlabel("vertical strain of the bag [-]")
-        ax.set_title(title, fontsize=10)
+        ax.set_title(f"{title}\n{run_name(run)}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     axes[0][0].set_ylabel("vertical stress on the plate [kPa]")
@@ -159,16 +179,17 @@ def area_strain(run: an.Run, out: Path) -> Path:
     change against strain."""
     from ..model import formulas as f
     g = run.geometry
-    s0 = f.area0(g.r0, g.l0)
+    s0 = g.area0
     fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    ax[0].plot(run.strain, run["area[m^2]"] / s0 - 1, "k", lw=1)
+    fig.suptitle(run_name(run), fontsize=10)
+    ax[0].plot(run.strain, run.area_per_bag / s0 - 1, "k", lw=1)
     ax[0].axhline(0, color="#d62728", ls="--", label="Eq. 12: S1 = S0")
     ax[0].set_xlabel("vertical strain [-]")
     ax[0].set_ylabel("(S - S0) / S0 [-]")
     ax[0].legend(fontsize=8)
     ax[0].grid(alpha=0.3)
     order = np.argsort(run.strain)
-    ax[1].plot(run.strain, run["dL[m]"], "k", lw=1, label="DEM: L - L0 of the bonds")
+    ax[1].plot(run.strain, run["dL[m]"] / g.nbags, "k", lw=1, label="DEM: L - L0 of the bonds (per bag)")
     ax[1].plot(run.strain[order], f.elongation(run.strain[order], g.r0, g.l0), "--", color="#d62728",
                label="Eq. 14")
     ax[1].set_xlabel("vertical strain [-]")

@@ -1,15 +1,17 @@
-"""Markdown report of the paper's test: parameters, tables of DEM against the
-formulas, each qualitative finding of the paper tested with numbers, figures."""
+"""Markdown report of cyclic soilbag runs (the paper's test or any generated
+bag): a leak banner, the model as run (from the scene and the run records),
+tables of DEM against the formulas, each qualitative finding of the paper
+tested with numbers, figures."""
 from __future__ import annotations
 
 import json
-
-import time
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis import cyclic as an
+from ..analysis.summary import PHASE_NAMES
 from ..analysis.metrics import table as cycle_table
 from ..model.calibration import ACCURACY_FILE, provenance_text
 
@@ -22,9 +24,26 @@ def _pct(x: float) -> str:
     return f"{100 * x:+.1f} %"
 
 
-def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
-    run = runs["smooth"]
+def friction_run(runs: dict[str, an.Run]) -> tuple[str, an.Run] | None:
+    """The first run after the primary one with plate-bag friction (its recorded mu_bw > 0)."""
+    for label, r in list(runs.items())[1:]:
+        if float(r.variables.get("mu_bw", 0) or 0) > 0:
+            return label, r
+    return None
+
+
+def _mu_bw(run: an.Run) -> str:
+    return run.variables.get("mu_bw", "?")
+
+
+def findings(runs: dict[str, an.Run], strength: dict | None, strength_note: str = "") -> list[str]:
+    """The paper's qualitative findings tested on the first run (the smooth-plate
+    case), the friction finding on a run with plate friction."""
+    run = next(iter(runs.values()))
     out = []
+    if not run.peaks() or int(np.sum(run.loading(1))) < 8:
+        return [f"Not evaluated: `{run.label}` has no complete first loading (its load program did not reach a "
+                "peak), so there is nothing to test the paper's findings on."]
 
     # Fig. 7: T nonlinear in eps
     nl = an.tension_nonlinearity(run)
@@ -81,16 +100,17 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
         chains_ok = o2["strong_vertical"] > 0.5 and o2["weighted_anisotropy"] > o3["weighted_anisotropy"]
         centre_ok = all(pm > ps for _, pm, ps in dl)
         v4 = True if (chains_ok and centre_ok) else (None if (chains_ok or centre_ok) else False)
+        s2, s3 = run.snapshots[2]["sigma"] / 1e3, run.snapshots[3]["sigma"] / 1e3
         out.append(f"4. *Strong force chains mostly vertical while loading, the central domain more loaded than the "
                    f"sides; more isotropic on unloading (Fig. 5).* {_verdict(v4)} (force chains: "
-                   f"{'yes' if chains_ok else 'no'}; central domain: {'yes' if centre_ok else 'no'}): at 60 kPa "
-                   f"{100 * o2['strong_vertical']:.0f} % of the strong contacts (force above the mean) are within 45 "
-                   f"deg of the vertical, force-weighted fabric anisotropy (F_yy - F_xx)/(F_yy + F_xx) = "
-                   f"{o2['weighted_anisotropy']:+.3f}; unloading at 10 kPa: {100 * o3['strong_vertical']:.0f} % and "
+                   f"{'yes' if chains_ok else 'no'}; central domain: {'yes' if centre_ok else 'no'}): at the peak "
+                   f"({s2:.0f} kPa) {100 * o2['strong_vertical']:.0f} % of the strong contacts (force above the mean) "
+                   f"are within 45 deg of the vertical, force-weighted fabric anisotropy (F_yy - F_xx)/(F_yy + F_xx) = "
+                   f"{o2['weighted_anisotropy']:+.3f}; unloading at {s3:.0f} kPa: {100 * o3['strong_vertical']:.0f} % and "
                    f"{o3['weighted_anisotropy']:+.3f}. Mean stress of the middle domain against the sides at the "
                    "peaks: " + "; ".join(f"cycle {c}: {pm / 1e3:.1f} vs {ps / 1e3:.1f} kPa" for c, pm, ps in dl) + ".")
         out.append(f"5. *Tension larger on the top and bottom of the bag than on its sides (Fig. 5b, the reason "
-                   f"given for finding 3).* {_verdict(td['T_top_bottom'] > td['T_ends'])}: at 60 kPa the bonds "
+                   f"given for finding 3).* {_verdict(td['T_top_bottom'] > td['T_ends'])}: at the peak the bonds "
                    f"on the top and bottom carry {td['T_top_bottom']:.0f} N/m on average, those on the rounded "
                    f"ends {td['T_ends']:.0f} N/m.")
 
@@ -108,14 +128,16 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
                    ", ".join(f"{m.work / 1e3:.2f}" for m in cm) + " kJ/m^3.")
 
     # Fig. 12: friction
-    if "friction" in runs:
-        cf = an.cycles(runs["friction"])
+    fr = friction_run(runs)
+    if fr is not None:
+        cf = an.cycles(fr[1])
         ks = [m.secant_stiffness for m in cm]
         kf = [m.secant_stiffness for m in cf]
         grows = all(b > a for a, b in zip(kf, kf[1:]))
-        out.append(f"7. *With plate-bag friction 0.2 the loops resemble the experiment, whose stiffness grows with "
-                   f"the number of cycles (Figs. 11-12).* {_verdict(grows)}: loading secant stiffness per cycle, "
-                   f"friction: " + ", ".join(f"{k / 1e6:.3f}" for k in kf) + " MPa; smooth plates: " +
+        out.append(f"7. *With plate-bag friction the loops resemble the experiment, whose stiffness grows with "
+                   f"the number of cycles (Figs. 11-12; the paper's friction 0.2).* {_verdict(grows)}: loading secant "
+                   f"stiffness per cycle, friction {_mu_bw(fr[1])} (`{fr[0]}`): " +
+                   ", ".join(f"{k / 1e6:.3f}" for k in kf) + " MPa; smooth plates: " +
                    ", ".join(f"{k / 1e6:.3f}" for k in ks) + " MPa. Peak strain of cycle 1: friction "
                    f"{cf[0].strain_peak:.4f}, smooth {cm[0].strain_peak:.4f}.")
 
@@ -125,7 +147,7 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
         ok = all(s.sigma1f >= s.sigma_applied for s in sp)
         out.append(f"8. *The strength formula with c_T at the maximum strain predicts the strength (Eq. 16 and "
                    f"sigma_1f = 2 (c_s + c_T) sqrt(Kp), uniaxial).* With phi_s = {strength['phi_deg']:.1f} deg and "
-                   f"c_s = {strength['c_Pa']:.0f} Pa from our biaxial tests: " +
+                   f"c_s = {strength['c_Pa']:.0f} Pa from our biaxial tests{strength_note}: " +
                    "; ".join(f"cycle {s.cycle}: eps {s.strain:.3f}, c_T {s.c_T / 1e3:.1f} kPa (with the DEM "
                              f"tension and measured B, H: {s.c_T_dem / 1e3:.1f} kPa), sigma_1f "
                              f"{s.sigma1f / 1e3:.1f} kPa against {s.sigma_applied / 1e3:.1f} kPa applied"
@@ -139,11 +161,15 @@ def findings(runs: dict[str, an.Run], strength: dict | None) -> list[str]:
     return out
 
 
-def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
+def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) -> list[str]:
     """What the accuracy study (docs/accuracy.md) measured for this run's
     numerical settings: the study's run with the same time-step fraction, rate,
     damping and servo gain, its errors against the converged reference."""
     lines = ["## Accuracy of these settings", ""]
+    if scene is not None and not scene.is_paper_bag:
+        lines += ["The accuracy study ran on the paper's bag (B = 0.4 m, H = 0.1 m, 180 bag disks, 479 soil disks); "
+                  f"this run's bag is another ({scene.describe()}), so the study's errors are a guide for these "
+                  "settings, not a measurement of this bag.", ""]
     if not path.exists():
         return lines + ["Not known: no accuracy study (postproc/soilbag/data/accuracy.json, made by `make study`).", ""]
     study = json.loads(path.read_text())
@@ -190,50 +216,161 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
     return lines
 
 
-def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, float], figs: dict[str, Path],
-                 strength: dict | None, np_ranks: int, wall_total: float, machine: str, variables: dict) -> Path:
-    run = runs["smooth"]
+def leak_banner(runs: dict[str, an.Run], prep=None) -> list[str]:
+    """The report's first words when soil left a bag or a bond opened beyond the
+    leak limit (how many, when, where); otherwise one line saying it did not."""
+    lines = []
+    for label, r in runs.items():
+        lk = r.leaks
+        if lk is None or not lk.recorded:
+            lines.append(f"> **Leak check not in the outputs of `{label}`** (a table without the leak columns): whether "
+                         "soil left the bag is not known for it.")
+            continue
+        if not lk.any:
+            continue
+        parts = []
+        if lk.particles:
+            where = "; ".join(f"atom {e['id']} at t = {e['t']:.3f} s (cycle {e['cycle']}, "
+                              f"{PHASE_NAMES.get(e['phase'], e['phase'])}), at x = {e['x']:+.4f} m, y = {e['y']:+.4f} m"
+                              for e in lk.particles[:5])
+            more = f" and {len(lk.particles) - 5} more" if len(lk.particles) > 5 else ""
+            parts.append(f"{len(lk.particles)} soil disk(s) left the bag: {where}{more}; at most {lk.outside_max} "
+                         f"outside at one output, {lk.outside_end} at the end")
+        if lk.bonds:
+            e = lk.bonds[0]
+            parts.append(f"{len(lk.bonds)} bond(s) opened beyond the leak limit (a gap that admits the smallest soil "
+                         f"disk), the first at t = {e['t']:.3f} s (cycle {e['cycle']}): bond {e['id']} (atoms "
+                         f"{e['id1']}-{e['id2']}) at strain {e['strain']:.3f} against the limit {e['limit']:.3f}")
+        lines.append(f"> **Soil left the bag in `{label}`.** " + "; ".join(parts) + f". Largest bond strain "
+                     f"{lk.strain_max:.3f}. The numbers of this run below are those of a bag that lost soil from then "
+                     "on; read them, and the findings, with that in mind (events: leaks.txt in the run folder).")
+    if prep is not None and prep.leaked:
+        lines.append(f"> **Soil left the bag during the preparation**: {len(prep.leak_events)} leak event(s) "
+                     f"(prep_leaks.txt), {prep.outside} soil disk(s) outside the bag polygons at the end.")
+    if lines:
+        return [l for x in lines for l in (x, "")]
+    strains = ", ".join(f"{label} {r.leaks.strain_max:.3f}" for label, r in runs.items())
+    return [f"No soil left the bag and no bond opened beyond the leak limit in any run (fix bag/chain's leak check at "
+            f"every output; largest bond strain: {strains}).", ""]
+
+
+def load_program(run: an.Run) -> dict:
+    """preload, fmin, fmax [N/m], cycles, rate [N/s per m] of a run: its recorded
+    variables, else what the table shows (rate unknown)."""
+    v = run.variables
+    if v:
+        return {k: v.get(k) for k in ("preload", "fmin", "fmax", "cycles", "rate")} | {"source": "the run record"}
+    tgt = run["target[N/m]"]
+    return {"preload": float(tgt[run.cycle == 0].max()) if np.any(run.cycle == 0) else None,
+            "fmin": float(tgt[run.cycle > 0].min()) if np.any(run.cycle > 0) else None, "fmax": float(tgt.max()),
+            "cycles": int(run.cycle.max()), "rate": None, "source": "the table (no run record)"}
+
+
+def _kn(x) -> str:
+    try:
+        return f"{float(x) / 1e3:g}"
+    except (TypeError, ValueError):
+        return "?"
+
+
+SOIL_VARIABLES = ("kn_ss", "kt_ss", "mu_ss", "beta_ss", "d_rep", "rho_soil")
+
+
+def strength_applies(runs: dict[str, an.Run], scene) -> str:
+    """'' when the calibrated phi_s, c_s are for this run's soil (the materials of
+    decks/lib/materials_paper.in at their defaults), else a note saying why not."""
+    from ..io.decks import DECKS, deck_variables
+    paper = deck_variables(DECKS / "lib" / "materials_paper.in")
+    notes = []
+    if scene is not None and Path(scene.materials).resolve() != (DECKS / "lib" / "materials_paper.in").resolve():
+        notes.append(f"materials {scene.materials}")
+    for label, r in runs.items():
+        for k in SOIL_VARIABLES:
+            if k in r.variables and float(r.variables[k]) != paper.get(k):
+                notes.append(f"{k} = {r.variables[k]} in `{label}` (calibrated: {paper.get(k):g})")
+    return (" (calibrated for the paper's soil, and this run's soil differs: " + "; ".join(notes) +
+            ", so the strength is a guide only)") if notes else ""
+
+
+def write_report(path: Path, runs: dict[str, an.Run], figs: dict[str, Path], strength: dict | None, *,
+                 prep=None, prep_info: dict | None = None, title: str | None = None, made_by: str = "",
+                 walls: dict[str, float] | None = None) -> Path:
+    """The report of one or more cyclic runs of one scene (the first run: the
+    smooth-plate case the paper's findings are tested on), with the prepared
+    sample when known.  Geometry, loads and domains come from the runs' scene
+    and records, never from the paper."""
+    run = next(iter(runs.values()))
     g = run.geometry
-    lines = [f"# Soilbag under cyclic compression: DEM against the paper's formulas",
-             "",
-             f"Made by `make run` (`python3 -m soilbag run`) on {time.strftime('%Y-%m-%d %H:%M')}, {machine}, "
-             f"{np_ranks} MPI rank(s). Total wall time {wall_total / 60:.1f} min (sample preparation "
-             f"{prep.wall_time:.0f} s; cyclic tests: " + ", ".join(f"{k} {v:.0f} s" for k, v in walls.items()) + ").",
-             "",
-             "## The model",
-             "",
-             f"* Bag: {prep.summary.n_bag} disks of {1e3 * g.d_bag:.0f} mm on the stadium B = {g.B} m, H = {g.H} m "
-             f"(r0 = {g.r0:g} m, l0 = {g.l0:g} m), parallel bonds pb_kn = {g.pb_kn:.0e} N/m^3, pb_ks = 1e7, tension "
-             f"only; Eq. 15's stiffness k = kbar_n Abar / n = {g.k_bag:.1f} N/m.",
-             f"* Soil: {prep.summary.n_soil} disks of {1e3 * prep.summary.d_min:.1f}-{1e3 * prep.summary.d_max:.1f} "
-             "mm (uniform diameters with d_max/d_min = 4, scaled to porosity 0.18 in the bag: "
-             "docs/sample_preparation.md); contacts of Table 1 as pairs (decks/lib/materials_paper.in); local "
-             "damping 0.3; no gravity.",
-             "* Plates: bottom fixed, top servo-controlled (fix wall/servo): preload 0.8 kN/m, "
-             f"{variables.get('cycles', 3)} cycles 0.8 -> 24 -> 0.8 kN/m (2 -> 60 kPa on B), rate "
-             f"{variables.get('rate', 2.4e4):g} N/s per metre; bag-plate kn = 9.9e6 N/m; friction case mu = 0.2 "
-             "with kt = 9.9e5 N/m.",
-             "* Vertical strain eps = 1 - (plate gap - d_bag)/H: the strain of the bag's centreline from the "
-             "generated shape (so Eqs. 13-15 apply with r0, l0 as generated).",
-             "* Measured stresses: three circular domains of radius 25 mm at x = -0.15, 0, +0.15 m on the bag's "
-             "mid-height, moving with it (fix stress/region, contact-point rule); Eq. 4 uses the plate stress as "
-             "sigma1, sigma3 = 0, the mean bond tension and the bag's current width and height.",
-             "* Deck variables given: " + (", ".join(f"{k} = {v}" for k, v in variables.items()) or "none") + ".",
-             "",
-             "## The prepared sample",
-             "",
-             f"Seed {prep.seed}" + (" (rejected before it: " + ", ".join(f"seed {s}: anisotropy {a:+.1%}"
-                                                                         for s, a in prep.rejected) + ")"
-                                    if prep.rejected else "") + ".",
-             "",
-             prep.summary.table(),
-             "## Per-cycle metrics",
-             ""]
-    vol = g.B * g.H
-    for name, r in runs.items():
-        lines += [f"**{name} plates** (work per metre: the loop work times B H = {vol:.3f} m^2)", "",
-                  cycle_table(an.cycles(r), volume=vol)]
-    lines += ["## Tension at the load peaks (Fig. 7)", "",
+    scene = run.scene
+    v = run.variables
+    lp = load_program(run)
+    B = g.B
+    prep_info = prep_info or {}
+    lines = [f"# {title or 'Soilbag under cyclic compression: DEM against the paper formulas'}", ""]
+    if made_by:
+        lines += [made_by, ""]
+    lines += leak_banner(runs, prep)
+    stack = f"a stack of {g.nbags} bags, each " if g.nbags > 1 else ""
+    n_bag = scene.n_bag if scene else g.n_bonds
+    dom = (f"three circular domains of radius {1e3 * float(v['r_dom']):.1f} mm at x = -{float(v['x_side']):g}, 0, "
+           f"+{float(v['x_side']):g} m on the {'lowest ' if g.nbags > 1 else ''}bag's mid-height"
+           if "r_dom" in v and "x_side" in v else "three circular domains (positions not recorded: no run record)")
+    fr = friction_run(runs)
+    plates = (f"bag-plate kn = {v.get('kn_bw', '?')} N/m" +
+              (f"; friction case `{fr[0]}`: mu = {_mu_bw(fr[1])} with kt = {fr[1].variables.get('kt_bw', '?')} N/m"
+               if fr else ""))
+    lines += ["## The model", "",
+              f"* Bag ({scene.source if scene else 'no scene description'}): {stack}{n_bag} disks of "
+              f"{1e3 * g.d_bag:g} mm on the stadium B = {g.B:g} m, H = {g.H:g} m (r0 = {g.r0:g} m, l0 = {g.l0:g} m, "
+              f"L0 = {2 * math.pi * g.r0 + 2 * g.l0:.4f} m, S0 = {g.area0:.5f} m^2), {g.n_bonds} parallel bonds per bag, "
+              f"pb_kn = {g.pb_kn:.3g} N/m^3 ({g.pb_kn_source}), tension only; Eq. 15's stiffness "
+              f"k = kbar_n Abar / n = {g.k_bag:.1f} N/m.",
+              (f"* Soil: {prep.n_soil} disks of {1e3 * prep.d_min:.1f}-{1e3 * prep.d_max:.1f} mm" if prep is not None
+               else f"* Soil: {scene.soil_count * scene.nbags if scene else '?'} disks") +
+              (f" (uniform diameters in [{1e3 * scene.d_min:g}, {1e3 * scene.d_max:g}] mm scaled to porosity "
+               f"{scene.porosity:g} in the bag: docs/sample_preparation.md; seed {scene.seed}); contacts of "
+               f"{Path(scene.materials).name}" if scene else "") +
+              f"; local damping {v.get('alpha', '?')}; no gravity.",
+              f"* Plates: bottom fixed, top servo-controlled (fix wall/servo): preload {_kn(lp['preload'])} kN/m, "
+              f"{lp['cycles']} cycle(s) {_kn(lp['fmin'])} -> {_kn(lp['fmax'])} -> {_kn(lp['fmin'])} kN/m "
+              f"({float(lp['fmin']) / B / 1e3:.3g} -> {float(lp['fmax']) / B / 1e3:.3g} kPa on B), rate "
+              f"{lp['rate'] if lp['rate'] is not None else '?'} N/s per metre ({lp['source']}); {plates}.",
+              f"* Vertical strain eps = 1 - (plate gap - {g.nbags} d_bag)/({g.nbags} H): the strain of the bag's "
+              "centreline from the generated shape (so Eqs. 13-15 apply with r0, l0 as generated).",
+              f"* Measured stresses: {dom}, moving with it (fix stress/region, contact-point rule); Eq. 4 uses the "
+              "plate stress as sigma1, sigma3 = 0, the mean bond tension and the bag's current width and height.",
+              "* Deck variables given: " + "; ".join(
+                  f"`{label}`: " + (", ".join(f"{k} = {val}" for k, val in r.record["given"].items()
+                                               if k not in ("libdir", "out", "scenedir", "restart")) or "none")
+                  if r.record else f"`{label}`: not recorded" for label, r in runs.items()) + ".",
+              ""]
+    if prep is not None:
+        rejected = prep_info.get("rejected") or []
+        lines += ["## The prepared sample", "",
+                  (f"Seed {prep_info['seed']}" if "seed" in prep_info else f"Folder `{prep.folder}`") +
+                  (" (rejected before it: " + ", ".join(f"seed {s}: anisotropy {a:+.1%}" for s, a in rejected) + ")"
+                   if rejected else "") + ".", "", prep.table()]
+    lines += ["## Per-cycle metrics", ""]
+    vol = g.B * g.H * g.nbags
+    for label, r in runs.items():
+        lines += [f"**`{label}`** (mu_bw = {_mu_bw(r)}; work per metre: the loop work times B H"
+                  f"{' nbags' if g.nbags > 1 else ''} = {vol:.4f} m^2)", "", cycle_table(an.cycles(r), volume=vol)]
+    lines += ["## Leak check per cycle", "",
+              "Soil disks outside every bag and bonds beyond the leak limit (the largest count at one output of the "
+              "cycle), the largest bond strain (r - r0)/r0 (fix bag/chain, every output).", "",
+              "| run | cycle | soil outside | bonds beyond the limit | largest bond strain |", "|---|---|---|---|---|"]
+    for label, r in runs.items():
+        if r.leaks is None or not r.leaks.recorded:
+            lines.append(f"| `{label}` | - | not in the outputs | not in the outputs | - |")
+            continue
+        for c in sorted(set(r.cycle)):
+            m = r.cycle == c
+            lines.append(f"| `{label}` | {c if c > 0 else 'preload'} | {int(r['outside[-]'][m].max())} | "
+                         f"{int(r['stretched[-]'][m].max())} | {r['strain_max[-]'][m].max():.4f} |")
+    if not run.peaks():
+        lines += ["", f"No load peak in `{run.label}`: the load program did not reach a cycle, so there are no peak "
+                  "tables (tension against Eq. 15, Eq. 4, strength)."]
+    lines += ["", "## Tension at the load peaks (Fig. 7)", "",
               "| cycle | strain | T DEM [N/m] | T DEM - T start [N/m] | Eq. 15, constant area [N/m] | ratio to T "
               "| ratio to T - T start | Eq. 15, measured area [N/m] | ratio to T | area change |",
               "|---|---|---|---|---|---|---|---|---|---|"]
@@ -242,35 +379,63 @@ def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, flo
                      f"| {t.ratio:.3f} | {t.ratio_gained:.3f} | {t.T_eq15_area:.1f} | {t.ratio_area:.3f} "
                      f"| {_pct(t.area_change)} |")
     lines += ["", "## Stresses of the wrapped soil at the load peaks (Fig. 8)", "",
-              "| cycle | plate [kPa] | syy Eq. 4 | syy measured (mean) | diff | sxx Eq. 4 | sxx measured | diff |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| cycle | plate [kPa] | syy Eq. 4 [kPa] | syy measured (mean) [kPa] | diff | sxx Eq. 4 [kPa] | "
+              "sxx measured [kPa] | diff |", "|---|---|---|---|---|---|---|---|"]
     for s in an.stresses_at_peaks(run):
         lines.append(f"| {s.cycle} | {s.sigma_plate / 1e3:.1f} | {s.syy_calc / 1e3:.1f} | {s.syy_meas / 1e3:.1f} "
                      f"| {_pct(s.dyy)} | {s.sxx_calc / 1e3:.1f} | {s.sxx_meas / 1e3:.1f} | {_pct(s.dxx)} |")
+    note = strength_applies(runs, scene)
     if strength is not None:
         lines += ["", "## Predicted strength at the load peaks", "",
                   f"phi_s = {strength['phi_deg']:.2f} deg, c_s = {strength['c_Pa']:.0f} Pa "
-                  f"({provenance_text(strength)}).", "",
+                  f"({provenance_text(strength)}){note}.", "",
                   "| cycle | strain | c_T Eq. 16 [kPa] | c_T Eq. 7 with DEM T [kPa] | sigma_1f [kPa] | applied [kPa] |",
                   "|---|---|---|---|---|---|"]
         for s in an.strength_at_peaks(run, strength["phi_deg"], strength["c_Pa"]):
             lines.append(f"| {s.cycle} | {s.strain:.4f} | {s.c_T / 1e3:.2f} | {s.c_T_dem / 1e3:.2f} "
                          f"| {s.sigma1f / 1e3:.1f} | {s.sigma_applied / 1e3:.1f} |")
-    lines += [""] + accuracy_section(variables)
-    lines += ["", "## The paper's findings, tested", ""] + findings(runs, strength) + ["", "## Figures", ""]
-    captions = {"fig5_force_chains": "Fig. 5: contact forces and bag tension, cycle 1",
-                "fig6_displacements": "Fig. 6: displacement of the soil since the start of loading",
-                "fig7_tension_strain": "Fig. 7: bag tension against vertical strain",
-                "fig8_soil_stress": "Fig. 8: stresses of the wrapped soil, measured and Eq. 4",
-                "fig9_12_hysteresis": "Figs. 9 and 12: stress-strain loops, smooth plates and plate friction",
-                "area_strain": "The constant-area assumption (Eq. 12) and Eq. 14 against the DEM"}
-    for key, p in figs.items():
-        lines += [f"### {captions.get(key, key)}", "", f"![{key}]({p.name})", ""]
+    lines += [""] + accuracy_section(v, scene=scene)
+    lines += ["", "## The paper's findings, tested", ""]
+    leaked = [label for label, r in runs.items() if r.leaks is not None and r.leaks.any]
+    if leaked:
+        lines += [f"Judged with the leak stated above: soil left the bag in {', '.join(f'`{x}`' for x in leaked)}, "
+                  "so the verdicts for those runs come from a bag that lost soil (the cycles before the first event "
+                  "are unaffected).", ""]
+    lines += findings(runs, strength, note) + ["", "## Figures", ""]
+    for key, fig in figs.items():
+        lines += [f"### {CAPTIONS.get(key, key)}", "", f"![{key}]({fig.name})", ""]
+    if walls:
+        lines += ["## Wall times", "", ", ".join(f"{k}: {w:.0f} s" for k, w in walls.items()) + ".", ""]
     lines += ["## Choices the paper leaves open", "",
               "Soil size distribution and porosity, preparation protocol, fabric acceptance "
               "(docs/sample_preparation.md); loading rate and ramp smoothing (docs/fix_wall_servo.md); the "
               "plate-friction case's tangential stiffness; positions and size of the measurement domains; "
               "the strain definition; the bond's tension-only behaviour (a woven bag carries no compression). "
               "No parameter was tuned towards the paper's results.", ""]
+    path.write_text("\n".join(lines))
+    return path
+
+
+CAPTIONS = {"fig5_force_chains": "Fig. 5: contact forces and bag tension, cycle 1",
+            "fig6_displacements": "Fig. 6: displacement of the soil since the start of loading",
+            "fig7_tension_strain": "Fig. 7: bag tension against vertical strain",
+            "fig8_soil_stress": "Fig. 8: stresses of the wrapped soil, measured and Eq. 4",
+            "fig9_12_hysteresis": "Figs. 9 and 12: stress-strain loops",
+            "area_strain": "The constant-area assumption (Eq. 12) and Eq. 14 against the DEM"}
+
+
+def prep_report(path: Path, prep, scene, made_by: str = "") -> Path:
+    """The report of a preparation folder alone (decks/sample_prep)."""
+    lines = [f"# Prepared soilbag sample `{prep.folder.name if prep.folder else ''}`", ""]
+    if made_by:
+        lines += [made_by, ""]
+    if prep.leaked:
+        lines += [f"> **Soil left the bag during the preparation**: {len(prep.leak_events)} leak event(s) "
+                  f"(prep_leaks.txt), {prep.outside} soil disk(s) outside the bag polygons at the end.", ""]
+    else:
+        lines += [f"No soil left the bag during the preparation (largest bond strain at the end "
+                  f"{prep.strain_max:.4f}).", ""]
+    lines += ["## The scene", "", f"{scene.describe()} ({scene.source}).", "", "## The prepared sample", "",
+              prep.table()]
     path.write_text("\n".join(lines))
     return path

@@ -247,7 +247,7 @@ def run_one(spec: Spec, sample: dict, build: Path, log) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     prep = Path(sample["folder"])
     variables = {"libdir": DECKS / "lib", "out": folder, "restart": prep / "soil_packed.restart",
-                 "chainfile": prep / "bag.chains", **spec.variables()}
+                 "scenedir": prep, **spec.variables()}
     cmd = command(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", spec.np, variables, build)
     log(f"start {spec.name} ({spec.group}): {spec.variables()}")
     start = time.monotonic()

@@ -71,14 +71,12 @@ BY_NAME = {c.name: c for c in CASES}
 SIZES = {
     # bag, soil count, preparation and cyclic settings
     "small": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
-              "prep": {"B": 0.12, "H": 0.05, "stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
-              "test": {"B": 0.12, "H": 0.05, "preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1,
-                       "rate": 4.8e4, "snapshots": 1}},
+              "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
+              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 4.8e4, "snapshots": 1}},
     # the test suite's short program: the small sample, one cycle at six times the rate
     "quick": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
-              "prep": {"B": 0.12, "H": 0.05, "stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
-              "test": {"B": 0.12, "H": 0.05, "preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1,
-                       "rate": 2.88e5, "snapshots": 1}},
+              "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
+              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 2.88e5, "snapshots": 1}},
     "full": {"geometry": {}, "prep": {}, "test": {"preload": 800, "fmin": 800, "fmax": 24000, "cycles": 1,
                                                   "snapshots": 1}},
 }
@@ -200,17 +198,17 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
                 prep_cache[key] = (prep_dir, prep_text)
         test_dir = base / "test"
         variables = test_variables(case, size, test_dir)
-        variables.update({"restart": prep_dir / "soil_packed.restart", "chainfile": prep_dir / "bag.chains"})
+        variables.update({"scenedir": prep_dir})
         res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", test_dir, np=ranks, variables=variables,
                        build=build, check=True, timeout=7200)
         text = prep_text + res.output
         m = REPORT.findall(res.output)
         o.dt_crit, o.set_by, o.dt = float(m[0][0]), m[0][1].split(",")[0], float(m[0][6])
         tab = read_table(test_dir / "cyclic.txt")
-        y, f = tab["y_top[m]"], tab["F_top[N]"]
+        y, f = tab["y_top[m]"], tab["F_top[N/m]"]
         # plate work into the sample so far (negative: stored energy of the preparation given back)
         o.work = float(np.abs(np.cumsum(0.5 * (f[1:] + f[:-1]) * -(y[1:] - y[:-1]))).max())
-        o.ke_max = float(tab["E_kin[J]"].max())
+        o.ke_max = float(tab["E_kin[J/m]"].max())
         steps_prep = int(re.findall(r"PREPARED .* step (\d+)", prep_text)[-1])
         o.steps = steps_prep + int(tab["step[-]"][-1] - tab["step[-]"][0])
         o.max_overlap = max_overlap(test_dir)
@@ -241,10 +239,9 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
     bisection on a fixed time step between the estimate and 4 times it.  Stable:
     the run ends without an engine error and its kinetic energy stays below 100
     times that of the run at half the estimate."""
-    base = {k: v for k, v in SIZES[size]["test"].items() if k in ("B", "H", "preload", "fmax", "rate")}
+    base = {k: v for k, v in SIZES[size]["test"].items() if k in ("preload", "fmax", "rate")}
     base.update({k: v for k, v in case.prep.items() if k not in PREP_ONLY})
-    base.update({"libdir": DECKS / "lib", "restart": prep_dir / "soil_packed.restart",
-                 "chainfile": prep_dir / "bag.chains", "steps": steps})
+    base.update({"libdir": DECKS / "lib", "scenedir": prep_dir, "steps": steps})
     deck = DECKS / "extreme" / "in.threshold"
 
     def go(dt, tag):

@@ -1,0 +1,106 @@
+"""The machine-readable summary of run folders (``summary.json``, written by
+``python3 -m soilbag post``): the same numbers as the report's tables, so that
+scripts compare runs without parsing the report.  Every key carries its unit
+as ``name[unit]`` ([-] dimensionless); forces per metre of thickness [N/m],
+stresses [Pa] (compression positive).  The keys are listed in
+docs/your_own_bag.md ("The summary file").
+"""
+from __future__ import annotations
+
+import json
+import math
+
+from . import cyclic as an
+from .prep import PrepSummary
+
+FORMAT = "soilbag summary 1"
+
+PHASE_NAMES = {0: "-", 1: "preload", 2: "loading", 3: "hold at peak", 4: "unloading", 5: "hold at trough", 6: "done"}
+
+
+def to_json(d: dict) -> str:
+    """JSON text of a summary (numpy numbers as plain ones)."""
+    def plain(o):
+        if hasattr(o, "item"):
+            return o.item()
+        return str(o)
+    return json.dumps(d, indent=1, default=plain) + "\n"
+
+
+def _f(x) -> float | None:
+    """JSON has no NaN: None for a missing number."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def scene_summary(scene) -> dict:
+    return {"B[m]": scene.B, "H[m]": scene.H, "r0[m]": scene.r0, "l0[m]": scene.l0,
+            "perimeter_L0[m]": scene.perimeter, "area_S0[m^2]": scene.area, "d_bag[m]": scene.d_bag,
+            "n_bag[-]": scene.n_bag, "n_bonds[-]": scene.n_bonds, "nbags[-]": scene.nbags,
+            "soil_count[-]": scene.soil_count, "soil_d_min[m]": scene.d_min, "soil_d_max[m]": scene.d_max,
+            "porosity_target[-]": scene.porosity, "seed[-]": scene.seed, "materials": scene.materials,
+            "source": str(scene.source) if scene.source else None}
+
+
+def cycle_rows(run: an.Run) -> list[dict]:
+    g = run.geometry
+    vol = g.B * g.H * g.nbags
+    return [{"cycle[-]": m.cycle, "strain_start[-]": _f(m.strain_start), "strain_peak[-]": _f(m.strain_peak),
+             "strain_residual[-]": _f(m.strain_residual), "plastic_strain[-]": _f(m.plastic_strain),
+             "stress_min[Pa]": _f(m.stress_min), "stress_peak[Pa]": _f(m.stress_peak),
+             "secant_modulus[Pa]": _f(m.secant_stiffness), "unloading_modulus[Pa]": _f(m.unloading_stiffness),
+             "loop_work[J/m^3]": _f(m.work), "plate_work[J/m]": _f(m.work * vol)} for m in an.cycles(run)]
+
+
+def tension_rows(run: an.Run) -> list[dict]:
+    return [{"cycle[-]": t.cycle, "strain[-]": _f(t.strain), "T_dem[N/m]": _f(t.T_dem),
+             "T_start[N/m]": _f(t.T_start), "T_eq15_constant_area[N/m]": _f(t.T_eq15),
+             "ratio_eq15_to_dem[-]": _f(t.ratio), "ratio_eq15_to_gained[-]": _f(t.ratio_gained),
+             "T_eq15_measured_area[N/m]": _f(t.T_eq15_area), "ratio_measured_area[-]": _f(t.ratio_area),
+             "area_change[-]": _f(t.area_change)} for t in an.tension_at_peaks(run)]
+
+
+def stress_rows(run: an.Run) -> list[dict]:
+    return [{"cycle[-]": s.cycle, "sigma_plate[Pa]": _f(s.sigma_plate), "syy_eq4[Pa]": _f(s.syy_calc),
+             "syy_measured[Pa]": _f(s.syy_meas), "dyy[-]": _f(s.dyy), "sxx_eq4[Pa]": _f(s.sxx_calc),
+             "sxx_measured[Pa]": _f(s.sxx_meas), "dxx[-]": _f(s.dxx), "syy_middle[Pa]": _f(s.syy_mid),
+             "sxx_middle[Pa]": _f(s.sxx_mid)} for s in an.stresses_at_peaks(run)]
+
+
+def leak_summary(leaks: an.Leaks | None) -> dict:
+    if leaks is None:
+        return {"recorded": False}
+    return {"recorded": leaks.recorded, "outside_max[-]": leaks.outside_max, "outside_end[-]": leaks.outside_end,
+            "stretched_max[-]": leaks.stretched_max, "strain_max[-]": _f(leaks.strain_max),
+            "events": [{"step[-]": e["step"], "kind": "particle" if e["kind"] == 1 else "bond", "id[-]": e["id"],
+                        "id1[-]": e["id1"], "id2[-]": e["id2"], "x[m]": _f(e["x"]), "y[m]": _f(e["y"]),
+                        "strain[-]": _f(e["strain"]), "limit[-]": _f(e["limit"]), "t[s]": _f(e.get("t", math.nan)),
+                        "cycle[-]": e.get("cycle"), "phase": PHASE_NAMES.get(e.get("phase"), e.get("phase"))}
+                       for e in leaks.events]}
+
+
+def run_summary(run: an.Run) -> dict:
+    g = run.geometry
+    return {"folder": str(run.folder), "k_bag[N/m]": g.k_bag, "pb_kn[N/m^3]": g.pb_kn, "pb_kn_source": g.pb_kn_source,
+            "peak_target[N/m]": run.peak_target, "variables": run.variables,
+            "variables_recorded": run.record is not None,
+            "cycles": cycle_rows(run), "tension_at_peaks": tension_rows(run), "eq4_at_peaks": stress_rows(run),
+            "leaks": leak_summary(run.leaks)}
+
+
+def prep_summary(prep: PrepSummary) -> dict:
+    out = {key: (_f(value) if isinstance(value, float) else value) for key, _, _, value in prep.rows()}
+    out["folder"] = str(prep.folder) if prep.folder else None
+    out["leak_events"] = leak_summary(an.Leaks(max(prep.leak_outside, 0), max(prep.leak_outside, 0),
+                                               max(prep.leak_stretched, 0), prep.strain_max, prep.leak_events,
+                                               prep.leak_outside >= 0))["events"]
+    return out
+
+
+def summary(scene, runs: dict[str, an.Run], prep: PrepSummary | None, extra: dict | None = None) -> dict:
+    return {"format": FORMAT,
+            "units": "name[unit]: SI, per metre of thickness (2D); [-] dimensionless; stresses compression positive",
+            "scene": scene_summary(scene) if scene is not None else None,
+            "preparation": prep_summary(prep) if prep is not None else None,
+            "runs": {label: run_summary(r) for label, r in runs.items()},
+            **(extra or {})}

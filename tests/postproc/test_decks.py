@@ -1,0 +1,56 @@
+"""The runner's variable checks (soilbag.io.runner, soilbag.io.decks): every
+-var name must be declared by the deck or its includes, and given once; the
+values a run uses are resolved from the deck's declarations.  LIGGGHTS 3.8
+itself ignores an unknown -var and keeps the first of two with one name, so
+these checks are the only guard.  No engine runs here: the checks come first."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from soilbag.io.decks import read_deck
+from soilbag.io.runner import ROOT, DeckError, run_deck, variables_from_pairs
+
+CYCLIC = ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic"
+PREP = ROOT / "decks/sample_prep/in.sample_prep"
+
+
+def test_an_unknown_variable_stops_before_the_run(tmp_path):
+    with pytest.raises(DeckError) as e:
+        run_deck(CYCLIC, tmp_path, variables={"libdir": ROOT / "decks/lib", "cylces": 2})
+    msg = str(e.value)
+    assert "deck in.soilbag_cyclic: no variable 'cylces' in the deck or its includes" in msg
+    assert "LIGGGHTS would ignore it without a word" in msg and "cycles" in msg
+    assert not (tmp_path / "log.liggghts").exists()            # nothing ran
+
+
+def test_a_repeated_variable_stops_before_the_run(tmp_path):
+    with pytest.raises(DeckError, match="-var rate given twice"):
+        run_deck(CYCLIC, tmp_path, variables={"rate": 1e4}, extra=["-var", "rate", "2e4"])
+    with pytest.raises(DeckError, match="--var dt given twice"):
+        variables_from_pairs([("dt", "1e-6"), ("dt", "2e-6")], "--var")
+
+
+def test_the_declarations_of_the_deck_and_its_includes():
+    d = read_deck(PREP, {"libdir": ROOT / "decks/lib"}, ROOT)
+    names = set(d.declared)
+    # the deck's own and the plates' include; the geometry and the materials only through the scene include
+    assert {"stages", "tol", "mu_prep", "kn_bw", "mu_sw", "scenedir"} <= names
+    assert not {"B", "H", "d_bag", "chainfile", "data", "pb_kn"} & names
+    # without a generated scene its include is missing, and with it the materials: said, not guessed
+    assert d.missing_includes == ["./scene.in", "${scene_materials}"]
+
+
+def test_the_main_job_and_the_deck_command_refuse_bad_variables():
+    def soilbag(*args):
+        return subprocess.run([sys.executable, "-m", "soilbag", *args], capture_output=True, text=True)
+    r = soilbag("run", "--var", "dt", "1e-6", "--var", "dt", "2e-6")
+    assert r.returncode == 2 and "--var dt given twice (1e-6 and 2e-6)" in r.stderr
+    r = soilbag("run", "--var", "B", "0.3")
+    assert r.returncode != 0 and "--var B: the geometry comes from the generator, give --B instead" in r.stderr
+    r = soilbag("run", "--var", "no_such_variable", "1")
+    assert r.returncode != 0 and "--var no_such_variable: neither decks/sample_prep nor decks/soilbag_cyclic" in r.stderr
+    r = soilbag("deck", str(CYCLIC), "rate=1", "rate=2")
+    assert r.returncode == 2 and "variable rate given twice (1 and 2)" in r.stderr
