@@ -172,9 +172,13 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) ->
                   "settings, not a measurement of this bag.", ""]
     if not path.exists():
         return lines + ["Not known: no accuracy study (postproc/soilbag/data/accuracy.json, made by `make study`).", ""]
+    needed = ("dt", "dt_fraction", "rate", "alpha", "servo_alpha")
+    if not all(k in variables for k in needed):
+        return lines + ["Not known: the run has no record of its numerical settings (time step, rate, damping, servo "
+                        "gain); run the deck through `python3 -m soilbag deck` to record them.", ""]
     study = json.loads(path.read_text())
-    want = {"fraction": float(variables.get("dt_fraction", 0.5)), "rate": float(variables.get("rate", 2.4e4)),
-            "alpha": float(variables.get("alpha", 0.3)), "servo_alpha": float(variables.get("servo_alpha", 0.5))}
+    want = {"fraction": float(variables["dt_fraction"]), "rate": float(variables["rate"]),
+            "alpha": float(variables["alpha"]), "servo_alpha": float(variables["servo_alpha"])}
     if float(variables.get("dt", 0)) > 0:
         want["fraction"] = float(variables["dt"]) / study["dt_crit"]
 

@@ -31,6 +31,7 @@ import numpy as np
 from ..io.decks import materials
 from ..io.readers import read_dump
 from ..io.runner import ROOT, command
+from ..io.scene import load as load_scene
 
 DECKS = ROOT / "decks"
 OUT = ROOT / "runs" / "study"
@@ -84,11 +85,12 @@ def scene_records(ids, types, radius, x, y, y_floor: float, y_top: float, bag_id
         lines.append(f"contact {ids[a]} {ids[b]} {kn[key]:.9g} {kt[key]:.9g} {beta:.9g} "
                      f"{r[a] - 0.5 * delta:.9g} {r[b] - 0.5 * delta:.9g}")
     index = {int(i): k for k, i in enumerate(ids)}
-    kbar_n_a = mat["pb_kn"] * 2 * 0.5 * 0.005   # pb_kn * 2 Rbar * 1 m, Rbar = d_bag/2
-    kbar_s_a = mat["pb_ks"] * 2 * 0.5 * 0.005
-    kbar_i = mat["pb_kn"] * 2.0 / 3.0 * (0.5 * 0.005) ** 3
     for a, b in zip(bag_ids, bag_ids[1:] + bag_ids[:1]):
         ia, ib = index[a], index[b]
+        rbar = min(r[ia], r[ib])                       # fix bag/chain's bond radius (lambda 1), 1 m thick
+        kbar_n_a = mat["pb_kn"] * 2 * rbar
+        kbar_s_a = mat["pb_ks"] * 2 * rbar
+        kbar_i = mat["pb_kn"] * 2.0 / 3.0 * rbar ** 3
         half = 0.5 * dist[ia, ib]
         lines.append(f"bond {a} {b} {kbar_n_a:.9g} {kbar_s_a:.9g} {kbar_i:.9g} {half:.9g} {half:.9g}")
     for k in range(len(ids)):
@@ -108,15 +110,16 @@ def critical_timestep(records: str, build: Path) -> tuple[float, str]:
     return float(words[1]), words[2].strip()
 
 
-def sample_timestep(atoms_dump: Path, build: Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
-                    y_top: float | None = None) -> tuple[float, str]:
+def sample_timestep(atoms_dump: Path, build: Path, y_top: float | None = None) -> tuple[float, str]:
     """Critical time step of a sample from a dump with id type radius x y (the
-    preparation's prep_atoms.dump or a snapshot); plates at the prepared sample's
-    positions unless `y_top` gives the top plate's."""
+    preparation's prep_atoms.dump or a snapshot), the geometry from the scene
+    description of the dump's folder; plates at the prepared sample's positions
+    unless `y_top` gives the top plate's."""
+    scene = load_scene(Path(atoms_dump).parent)
     f = read_dump(atoms_dump)[-1].sorted_by("id")
     mat = materials()
-    y_floor = -0.5 * H - 0.5 * d_bag
-    top = 0.5 * H + 0.5 * d_bag if y_top is None else y_top
+    y_floor = scene.yc - 0.5 * scene.H - 0.5 * scene.d_bag
+    top = (scene.yc + (scene.nbags - 1) * scene.pitch + 0.5 * scene.H + 0.5 * scene.d_bag) if y_top is None else y_top
     bag = [int(i) for i, t in zip(f["id"], f["type"]) if t == 1]
     return critical_timestep(scene_records(f["id"], f["type"], f["radius"], f["x"], f["y"], y_floor, top,
                                            bag, mat), build)

@@ -191,10 +191,10 @@ def main(argv: list[str] | None = None) -> int:
                    "cases": cases, "walls": walls, "wall_total_s": total}
     (out / MAIN_FILE).write_text(json.dumps(main_record, indent=1) + "\n")
     paths = post_main(out, soil_strength())
-    print(f"\nreport:  {paths['report']}")
+    print(f"\n{'report:':<20} {paths['report']}")
     for name, path in paths.items():
         if name != "report":
-            print(f"{name + ':':<9}{path}")
+            print(f"{name + ':':<20} {path}")
     print(f"runs:    {out}  (total wall time {total / 60:.1f} min at {a.np} ranks)")
     return 0
 

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.cyclic import read_leak_events
 from ..io.readers import read_dump, read_table
 from ..io.runner import ROOT, run_deck
 
@@ -171,16 +172,6 @@ def dangerous_builds(text: str) -> int:
     return sum(int(m) for m in re.findall(r"Dangerous builds = (\d+)", text))
 
 
-def leak_reports(text: str, what: str) -> int:
-    """Particles (what = 'left the bag') or bonds ('beyond the leak limit') in the leak warnings."""
-    n = 0
-    for line in text.splitlines():
-        m = re.search(r"(\d+) (?:particle|bond)\(s\) " + re.escape(what), line)
-        if line.startswith("WARNING") and m:
-            n += int(m.group(1))
-    return n
-
-
 def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_cache: dict | None = None,
              log=print) -> Outcome:
     """Prepares (or reuses the baseline's sample), runs the cyclic test, then
@@ -213,8 +204,10 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
         o.steps = steps_prep + int(tab["step[-]"][-1] - tab["step[-]"][0])
         o.max_overlap = max_overlap(test_dir)
         o.dangerous = dangerous_builds(text)
-        o.outside = leak_reports(text, "left the bag")
-        o.stretched = leak_reports(text, "stretched beyond the leak limit")
+        # fix bag/chain's leak events of the preparation and the test (leak_file: one record per particle or bond)
+        events = read_leak_events(prep_dir / "prep_leaks.txt") + read_leak_events(test_dir / "leaks.txt")
+        o.outside = sum(1 for e in events if e["kind"] == 1)
+        o.stretched = sum(1 for e in events if e["kind"] == 2)
         o.fraction = float(variables.get("dt_fraction", 0.5))
         o.ok = o.dangerous == 0 and o.outside == 0 and o.ke_max <= o.work and "DONE" in res.output
         # beyond the limit: a fixed time step of 1.5 dt_crit must stop at the setup with the message
