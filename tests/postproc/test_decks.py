@@ -43,14 +43,21 @@ def test_the_declarations_of_the_deck_and_its_includes():
     assert d.missing_includes == ["./scene.in", "${scene_materials}"]
 
 
-def test_the_main_job_and_the_deck_command_refuse_bad_variables():
-    def soilbag(*args):
-        return subprocess.run([sys.executable, "-m", "soilbag", *args], capture_output=True, text=True)
-    r = soilbag("run", "--var", "dt", "1e-6", "--var", "dt", "2e-6")
-    assert r.returncode == 2 and "--var dt given twice (1e-6 and 2e-6)" in r.stderr
-    r = soilbag("run", "--var", "B", "0.3")
-    assert r.returncode != 0 and "--var B: the geometry comes from the generator, give --B instead" in r.stderr
-    r = soilbag("run", "--var", "no_such_variable", "1")
-    assert r.returncode != 0 and "--var no_such_variable: neither decks/sample_prep nor decks/soilbag_cyclic" in r.stderr
-    r = soilbag("deck", str(CYCLIC), "rate=1", "rate=2")
-    assert r.returncode == 2 and "variable rate given twice (1 and 2)" in r.stderr
+def test_the_main_job_and_the_deck_command_refuse_bad_variables(capsys):
+    from soilbag.io.runner import main as deck
+    from soilbag.studies.paper import main as run
+    with pytest.raises(SystemExit) as e:
+        run(["--var", "dt", "1e-6", "--var", "dt", "2e-6"])
+    assert e.value.code == 2 and "--var dt given twice (1e-6 and 2e-6)" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="--var B: the geometry comes from the generator, give --B instead"):
+        run(["--var", "B", "0.3"])
+    with pytest.raises(SystemExit, match="--var no_such_variable: neither decks/sample_prep nor decks/soilbag_cyclic"):
+        run(["--var", "no_such_variable", "1"])
+    assert deck([str(CYCLIC), "rate=1", "rate=2"]) == 2
+    assert "variable rate given twice (1 and 2)" in capsys.readouterr().err
+
+
+def test_the_deck_command_as_a_module():
+    r = subprocess.run([sys.executable, "-m", "soilbag", "deck", str(CYCLIC), "cylces=2"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "no variable 'cylces'" in r.stderr

@@ -47,17 +47,21 @@ def test_imports_point_one_way(layer):
         assert not bad, f"{layer}/{path.name} imports {sorted(bad)}, a layer after {layer}"
 
 
-def test_the_front_door_answers_help_for_every_command():
-    env_path = str(PACKAGE.parent)
-    run = lambda *a: subprocess.run([sys.executable, "-m", "soilbag", *a], capture_output=True, text=True,
-                                    env={"PYTHONPATH": env_path, "PATH": "/usr/bin:/bin"})
-    top = run("--help")
-    assert top.returncode == 0
-    commands = [l.split()[0] for l in top.stdout.split("commands:")[1].splitlines() if l.strip()]
-    assert {"run", "generate", "deck"} <= set(commands)
+def test_the_front_door_answers_help_for_every_command(capsys):
+    from soilbag.__main__ import main
+    assert main(["--help"]) == 0
+    commands = [l.split()[0] for l in capsys.readouterr().out.split("commands:")[1].splitlines() if l.strip()]
+    assert {"run", "generate", "deck", "post", "compare"} <= set(commands)
     for c in commands:
-        res = run(c, "--help")
-        assert res.returncode == 0, f"{c} --help: {res.stderr}"
-        assert res.stdout.startswith(f"usage: python3 -m soilbag {c}")
-    bad = run("no-such-command")
-    assert bad.returncode == 2 and "unknown command 'no-such-command'" in bad.stderr
+        with pytest.raises(SystemExit) as e:
+            main([c, "--help"])
+        assert e.value.code == 0, c
+        assert capsys.readouterr().out.startswith(f"usage: python3 -m soilbag {c}")
+    assert main(["no-such-command"]) == 2
+    assert "unknown command 'no-such-command'" in capsys.readouterr().err
+
+
+def test_the_front_door_runs_as_a_module():
+    res = subprocess.run([sys.executable, "-m", "soilbag", "--help"], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(PACKAGE.parent), "PATH": "/usr/bin:/bin"})
+    assert res.returncode == 0 and "post " in res.stdout and "compare " in res.stdout

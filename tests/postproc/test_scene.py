@@ -31,6 +31,16 @@ def stack(tmp_path_factory):
     return folder
 
 
+def generate_here(folder, capsys, *args):
+    """The generator in this process (argparse's errors: SystemExit 2 and a message)."""
+    from soilbag.io.generator import main
+    try:
+        code = main(["--out", str(folder / "bag.data"), *args])
+    except SystemExit as e:
+        code = e.code
+    return code, capsys.readouterr().err
+
+
 def _atoms(folder):
     lines = (folder / "bag.data").read_text().split("Atoms")[1].strip().splitlines()
     return [l.split() for l in lines]
@@ -93,7 +103,7 @@ def test_a_folder_without_a_scene_is_refused_with_the_way_to_make_one(tmp_path):
     (["--d-bag", "0"], "--d-bag must be > 0, got 0.0"),
     (["--materials", "no/such.in"], "--materials no/such.in: no such file"),
 ])
-def test_the_generator_refuses_bad_options(tmp_path, args, message):
-    res = generate(tmp_path, *args)
-    assert res.returncode == 2 and message in res.stderr, res.stderr
+def test_the_generator_refuses_bad_options(tmp_path, capsys, args, message):
+    code, err = generate_here(tmp_path, capsys, *args)
+    assert code == 2 and message in err, err
     assert not (tmp_path / "scene.json").exists()
