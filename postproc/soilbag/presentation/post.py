@@ -60,7 +60,7 @@ def make_figures(runs: dict[str, an.Run], out: Path) -> dict[str, Path]:
     figs["fig7_tension_strain"] = figures.tension_strain(run, out / "fig7_tension_strain.png")
     figs["fig8_soil_stress"] = figures.soil_stresses(run, out / "fig8_soil_stress.png")
     figs["fig9_12_hysteresis"] = figures.hysteresis(
-        [(f"`{label}`: plate-bag friction {r.variables.get('mu_bw', '?')}", r) for label, r in runs.items()],
+        [(f"{label}: plate-bag friction {r.variables.get('mu_bw', '?')}", r) for label, r in runs.items()],
         out / "fig9_12_hysteresis.png")
     figs["area_strain"] = figures.area_strain(run, out / "area_strain.png")
     return figs
