@@ -151,18 +151,21 @@ def test_compare_names_the_one_variable_that_differs(job, leak, tmp_path):
 DECKS = {"sample_prep": ROOT / "decks/sample_prep/in.sample_prep",
          "soilbag_cyclic": ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic",
          "threshold": ROOT / "decks/extreme/in.threshold"}
-CONTRADICTIONS = [("sample_prep", "B", 0.3, f"the bag width B is {B:g} m, but the command line gives -var B 0.3"),
-                  ("soilbag_cyclic", "B", 0.4, f"the bag width B is {B:g} m, but the command line gives -var B 0.4"),
-                  ("threshold", "B", 0.4, f"the bag width B is {B:g} m, but the command line gives -var B 0.4"),
-                  ("soilbag_cyclic", "H", 0.1, f"the bag height H is {H:g} m, but the command line gives -var H 0.1"),
-                  ("sample_prep", "nbags", 2, "the number of stacked bags nbags is 1, but the command line gives "
-                                              "-var nbags 2")]
+CONTRADICTIONS = [("sample_prep", "B", 0.3, 1, f"the bag width B is {B:g} m, but the command line gives -var B 0.3"),
+                  ("soilbag_cyclic", "B", 0.4, 1, f"the bag width B is {B:g} m, but the command line gives -var B 0.4"),
+                  ("soilbag_cyclic", "B", 0.4, 2, f"the bag width B is {B:g} m, but the command line gives -var B 0.4"),
+                  ("threshold", "B", 0.4, 1, f"the bag width B is {B:g} m, but the command line gives -var B 0.4"),
+                  ("soilbag_cyclic", "H", 0.1, 1, f"the bag height H is {H:g} m, but the command line gives -var H 0.1"),
+                  ("sample_prep", "nbags", 2, 1, "the number of stacked bags nbags is 1, but the command line gives "
+                                                 "-var nbags 2")]
 
 
-@pytest.mark.parametrize("deck,name,value,message", CONTRADICTIONS, ids=[f"{c[0]}-{c[1]}" for c in CONTRADICTIONS])
-def test_a_contradicting_var_stops_the_deck(job, tmp_path, deck, name, value, message):
+@pytest.mark.parametrize("deck,name,value,ranks,message", CONTRADICTIONS,
+                         ids=[f"{c[0]}-{c[1]}-np{c[3]}" for c in CONTRADICTIONS])
+def test_a_contradicting_var_stops_the_deck(job, tmp_path, deck, name, value, ranks, message):
+    """The deck prints the message and quits (exit status 1 in LIGGGHTS 3.8, on every rank: no hang)."""
     prep = job / "prep_seed3"
-    res = run_deck(DECKS[deck], tmp_path, np=1, check=False, record=False,
+    res = run_deck(DECKS[deck], tmp_path, np=ranks, check=False, record=False, timeout=120,
                    variables={"libdir": ROOT / "decks/lib", "out": tmp_path, "scenedir": prep, name: value})
     assert res.returncode != 0
     errors = res.errors()

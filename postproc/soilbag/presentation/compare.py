@@ -104,6 +104,11 @@ def _fmt(x, scale: float = 1.0) -> str:
     return f"{x * scale:.4g}"
 
 
+def _cell(v) -> str:
+    """A table cell: numbers to 10 significant digits (0.30000000000000004 -> 0.3), text as it is."""
+    return f"{v:.10g}" if isinstance(v, float) else str(v)
+
+
 def metrics_table(summaries: dict[str, dict], noise: dict) -> list[str]:
     labels = list(summaries)
     ref = labels[0]
@@ -189,13 +194,13 @@ def compare(runs: dict[str, an.Run], out: Path, with_figures: bool = True) -> di
     lines += ["## What differs", "", "Scene descriptions (the generated samples):", ""]
     if scene_diff:
         lines += ["| quantity | " + " | ".join(f"`{l}`" for l in labels) + " |", "|" + "---|" * (1 + len(labels))]
-        lines += [f"| {k} | " + " | ".join(str(v) for v in vals) + " |" for k, vals in scene_diff]
+        lines += [f"| {k} | " + " | ".join(_cell(v) for v in vals) + " |" for k, vals in scene_diff]
     else:
         lines.append("The same scene (every geometric quantity, the soil, the seed and the materials include).")
     lines += ["", "Deck variables (as the runs used them; file and folder names left out):", ""]
     if var_diff:
         lines += ["| variable | " + " | ".join(f"`{l}`" for l in labels) + " |", "|" + "---|" * (1 + len(labels))]
-        lines += [f"| {k} | " + " | ".join(str(v) for v in vals) + " |" for k, vals in var_diff]
+        lines += [f"| {k} | " + " | ".join(_cell(v) for v in vals) + " |" for k, vals in var_diff]
     else:
         lines.append("The same deck variables.")
     lines += ["", "## Per-cycle metrics", "",
