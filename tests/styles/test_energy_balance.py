@@ -127,7 +127,9 @@ def test_packing_same_at_one_and_two_ranks(tmp_path):
 def test_restart_continues_the_books(tmp_path, ranks):
     full = packing(tmp_path / "full", ranks)
     packing(tmp_path / "part", ranks, write_restart=1)
-    run("energy_balance_packing_restart.in", tmp_path / "part", np=ranks, **PACKING)
+    # the restart deck declares neither v0 nor libdir (the runner refuses variables a deck does not declare)
+    run("energy_balance_packing_restart.in", tmp_path / "part", np=ranks,
+        **{k: v for k, v in PACKING.items() if k not in ("v0", "libdir")})
     cont = read_table(tmp_path / "part" / "balance.txt")
     for key in ("D_visc[J]", "D_tang[J]", "W_wall[J]", "D_damp[J]"):
         print(f"{key}: uninterrupted {full[key][-1]:.9g}, restarted {cont[key][-1]:.9g}")

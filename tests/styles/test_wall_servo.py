@@ -292,7 +292,8 @@ def test_restart_continues_like_a_second_run(tmp_path, ranks):
     velocities), which the packing's chaos then amplifies."""
     common = dict(np=ranks, libdir=LIBDIR, here=DECKS, mu_wall=0.2)
     run("wall_servo_packing.in", tmp_path / "b", nsteps=36000, write_restart=1, **common)
-    run("wall_servo_packing_restart.in", tmp_path / "b", nsteps=200, **common)
+    # the restart deck declares no libdir (the runner refuses variables a deck does not declare)
+    run("wall_servo_packing_restart.in", tmp_path / "b", nsteps=200, **{k: v for k, v in common.items() if k != "libdir"})
     run("wall_servo_packing.in", tmp_path / "c", nsteps=36000, nsteps2=200, **common)
     b = read_dump(tmp_path / "b" / "final_restarted.dump")[-1].sorted_by("id")
     c = read_dump(tmp_path / "c" / "final.dump")[-1].sorted_by("id")
