@@ -166,7 +166,7 @@ def paper_scene(folder: Path, build: str, np: int = 1) -> Path:
     import os
     import subprocess
     import sys
-    from soilbag.runner import ROOT, run_deck
+    from soilbag.io.runner import ROOT, run_deck
     if (folder / "soil_packed.restart").exists() and (folder / "bag.chains").exists():
         return folder
     folder.mkdir(parents=True, exist_ok=True)

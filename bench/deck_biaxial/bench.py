@@ -19,7 +19,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import cpu_line, interleaved, load_note, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 DECK = ROOT / "decks" / "biaxial" / "in.biaxial"
 STAGES = 20     # the deck's default growth stages: its first runs

@@ -22,7 +22,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from benchlib import cpu_line, interleaved, load_note, paper_scene, ratio_line, round_ratios, run_blocks, share_table  # noqa: E402
-from soilbag.runner import ROOT, run_deck  # noqa: E402
+from soilbag.io.runner import ROOT, run_deck  # noqa: E402
 
 DECK = ROOT / "decks" / "soilbag_cyclic" / "in.soilbag_cyclic"
 

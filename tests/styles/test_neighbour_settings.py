@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from conftest import run
-from soilbag.readers import read_dump
-from soilbag.runner import ROOT
+from soilbag.io.readers import read_dump
+from soilbag.io.runner import ROOT
 
 LIB = ROOT / "decks" / "lib"
 CONSERVATIVE = "neighbor 0.002 bin\nneigh_modify every 1 delay 0 check yes\n"

@@ -14,7 +14,7 @@ preparation and one fast cycle), ``quick`` (the same at six times the rate: the
 test suite) or ``full`` (the paper's bag and sample, one cycle at the paper's
 rate: the study).
 
-    python3 -m soilbag.stability --size small --np 2 --out runs/stability
+    python3 -m soilbag stability --size small --np 2 --out runs/stability
 """
 from __future__ import annotations
 
@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .readers import read_dump, read_table
-from .runner import ROOT, run_deck
+from ..analysis.cyclic import read_leak_events
+from ..io.readers import read_dump, read_table
+from ..io.runner import ROOT, run_deck
 
 DECKS = ROOT / "decks"
 
@@ -43,7 +44,7 @@ STIFF_CONTACTS = {"kn_ss": 5e9, "kt_ss": 5e8, "kn_bs": 9.9e7, "kn_bb": 5e7, "kn_
 class Case:
     name: str
     what: str
-    geometry: dict = field(default_factory=dict)   # soilbag.geometry options
+    geometry: dict = field(default_factory=dict)   # soilbag.io.generator options
     prep: dict = field(default_factory=dict)       # sample_prep variables (materials too)
     test: dict = field(default_factory=dict)       # soilbag_cyclic variables
     load_scale: float = 1.0                        # on preload, fmin, fmax
@@ -71,14 +72,12 @@ BY_NAME = {c.name: c for c in CASES}
 SIZES = {
     # bag, soil count, preparation and cyclic settings
     "small": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
-              "prep": {"B": 0.12, "H": 0.05, "stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
-              "test": {"B": 0.12, "H": 0.05, "preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1,
-                       "rate": 4.8e4, "snapshots": 1}},
+              "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
+              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 4.8e4, "snapshots": 1}},
     # the test suite's short program: the small sample, one cycle at six times the rate
     "quick": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
-              "prep": {"B": 0.12, "H": 0.05, "stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
-              "test": {"B": 0.12, "H": 0.05, "preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1,
-                       "rate": 2.88e5, "snapshots": 1}},
+              "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
+              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 2.88e5, "snapshots": 1}},
     "full": {"geometry": {}, "prep": {}, "test": {"preload": 800, "fmin": 800, "fmax": 24000, "cycles": 1,
                                                   "snapshots": 1}},
 }
@@ -131,7 +130,7 @@ def prepare(case: Case, size: str, folder: Path, ranks: int, build=None, log=pri
     import subprocess
     folder.mkdir(parents=True, exist_ok=True)
     geo = _vars(SIZES[size]["geometry"], case.geometry)
-    args = [sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data")]
+    args = [sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data")]
     for k, v in geo.items():
         args += [f"--{k}", str(v)]
     env = dict(os.environ, PYTHONPATH=str(ROOT / "postproc"))
@@ -173,16 +172,6 @@ def dangerous_builds(text: str) -> int:
     return sum(int(m) for m in re.findall(r"Dangerous builds = (\d+)", text))
 
 
-def leak_reports(text: str, what: str) -> int:
-    """Particles (what = 'left the bag') or bonds ('beyond the leak limit') in the leak warnings."""
-    n = 0
-    for line in text.splitlines():
-        m = re.search(r"(\d+) (?:particle|bond)\(s\) " + re.escape(what), line)
-        if line.startswith("WARNING") and m:
-            n += int(m.group(1))
-    return n
-
-
 def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_cache: dict | None = None,
              log=print) -> Outcome:
     """Prepares (or reuses the baseline's sample), runs the cyclic test, then
@@ -200,23 +189,25 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
                 prep_cache[key] = (prep_dir, prep_text)
         test_dir = base / "test"
         variables = test_variables(case, size, test_dir)
-        variables.update({"restart": prep_dir / "soil_packed.restart", "chainfile": prep_dir / "bag.chains"})
+        variables.update({"scenedir": prep_dir})
         res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", test_dir, np=ranks, variables=variables,
                        build=build, check=True, timeout=7200)
         text = prep_text + res.output
         m = REPORT.findall(res.output)
         o.dt_crit, o.set_by, o.dt = float(m[0][0]), m[0][1].split(",")[0], float(m[0][6])
         tab = read_table(test_dir / "cyclic.txt")
-        y, f = tab["y_top[m]"], tab["F_top[N]"]
+        y, f = tab["y_top[m]"], tab["F_top[N/m]"]
         # plate work into the sample so far (negative: stored energy of the preparation given back)
         o.work = float(np.abs(np.cumsum(0.5 * (f[1:] + f[:-1]) * -(y[1:] - y[:-1]))).max())
-        o.ke_max = float(tab["E_kin[J]"].max())
+        o.ke_max = float(tab["E_kin[J/m]"].max())
         steps_prep = int(re.findall(r"PREPARED .* step (\d+)", prep_text)[-1])
         o.steps = steps_prep + int(tab["step[-]"][-1] - tab["step[-]"][0])
         o.max_overlap = max_overlap(test_dir)
         o.dangerous = dangerous_builds(text)
-        o.outside = leak_reports(text, "left the bag")
-        o.stretched = leak_reports(text, "stretched beyond the leak limit")
+        # fix bag/chain's leak events of the preparation and the test (leak_file: one record per particle or bond)
+        events = read_leak_events(prep_dir / "prep_leaks.txt") + read_leak_events(test_dir / "leaks.txt")
+        o.outside = sum(1 for e in events if e["kind"] == 1)
+        o.stretched = sum(1 for e in events if e["kind"] == 2)
         o.fraction = float(variables.get("dt_fraction", 0.5))
         o.ok = o.dangerous == 0 and o.outside == 0 and o.ke_max <= o.work and "DONE" in res.output
         # beyond the limit: a fixed time step of 1.5 dt_crit must stop at the setup with the message
@@ -241,10 +232,9 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
     bisection on a fixed time step between the estimate and 4 times it.  Stable:
     the run ends without an engine error and its kinetic energy stays below 100
     times that of the run at half the estimate."""
-    base = {k: v for k, v in SIZES[size]["test"].items() if k in ("B", "H", "preload", "fmax", "rate")}
+    base = {k: v for k, v in SIZES[size]["test"].items() if k in ("preload", "fmax", "rate")}
     base.update({k: v for k, v in case.prep.items() if k not in PREP_ONLY})
-    base.update({"libdir": DECKS / "lib", "restart": prep_dir / "soil_packed.restart",
-                 "chainfile": prep_dir / "bag.chains", "steps": steps})
+    base.update({"libdir": DECKS / "lib", "scenedir": prep_dir, "steps": steps})
     deck = DECKS / "extreme" / "in.threshold"
 
     def go(dt, tag):

@@ -4,7 +4,10 @@ inside it, written as a LIGGGHTS data file (atom_style granular).  Also the
 rectangular sample of the same soil alone for the biaxial test
 (decks/biaxial, docs/biaxial.md).
 
-Conventions (see docs/soilbag_geometry.md):
+Beside the data file it writes the scene description (``scene.json``) and the
+same values as a deck include (``scene.in``): soilbag.io.scene.
+
+Conventions (docs/sample_preparation.md):
 * The bag particles' centres lie on the stadium of width B and height H:
   r0 = H/2, l0 = B - H, perimeter L0 = 2 pi r0 + 2 l0 (paper Eq. 8), enclosed
   area S0 = pi r0^2 + 2 r0 l0 (Eq. 9).  For the paper B = 0.4 m, H = 0.1 m.
@@ -34,112 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
-PAPER_SPACING_RATIO = 0.9142 / (180 * 0.005)  # L0 / (n d_bag) in the paper: 1.0158
+from ..model.geometry import Rectangle, Stadium, default_bag_count
+from .runner import ROOT
+from .scene import Scene, provenance
 
-
-@dataclass(frozen=True)
-class Stadium:
-    """Two semicircles of radius r0 joined by straight sides of length l0,
-    centred at (xc, yc); the bag particles' centreline."""
-    width: float          # B
-    height: float         # H
-    xc: float = 0.0
-    yc: float = 0.0
-
-    def __post_init__(self):
-        if not (self.width >= self.height > 0):
-            raise ValueError(f"stadium needs B >= H > 0, got B={self.width}, H={self.height}")
-
-    @property
-    def r0(self) -> float:
-        return 0.5 * self.height
-
-    @property
-    def l0(self) -> float:
-        return self.width - self.height
-
-    @property
-    def perimeter(self) -> float:   # Eq. 8
-        return 2 * math.pi * self.r0 + 2 * self.l0
-
-    @property
-    def area(self) -> float:        # Eq. 9
-        return math.pi * self.r0 ** 2 + 2 * self.r0 * self.l0
-
-    def inset(self, d: float) -> "Stadium":
-        """The stadium offset inward by d (same centre)."""
-        return Stadium(self.width - 2 * d, self.height - 2 * d, self.xc, self.yc)
-
-    def point(self, s: float) -> tuple[float, float]:
-        """Point at arc length s (mod L0), counter-clockwise from the middle of the bottom side."""
-        r, l = self.r0, self.l0
-        s = s % self.perimeter
-        half = 0.5 * l
-        if s < half:                                   # bottom side, going right
-            return self.xc + s, self.yc - r
-        s -= half
-        if s < math.pi * r:                            # right semicircle
-            a = -0.5 * math.pi + s / r
-            return self.xc + half + r * math.cos(a), self.yc + r * math.sin(a)
-        s -= math.pi * r
-        if s < l:                                      # top side, going left
-            return self.xc + half - s, self.yc + r
-        s -= l
-        if s < math.pi * r:                            # left semicircle
-            a = 0.5 * math.pi + s / r
-            return self.xc - half + r * math.cos(a), self.yc + r * math.sin(a)
-        s -= math.pi * r
-        return self.xc - half + s, self.yc - r         # bottom side, back to the start
-
-    def bounds(self, margin: float) -> tuple[float, float, float, float]:
-        """xlo, xhi, ylo, yhi of the centres of disks of radius `margin` inside."""
-        half = 0.5 * self.l0
-        return (self.xc - half - self.r0 + margin, self.xc + half + self.r0 - margin,
-                self.yc - self.r0 + margin, self.yc + self.r0 - margin)
-
-    def contains(self, x: np.ndarray, y: np.ndarray, margin: np.ndarray | float = 0.0) -> np.ndarray:
-        """True where a disk of radius `margin` at (x, y) lies inside."""
-        half = 0.5 * self.l0
-        dx = np.maximum(np.abs(np.asarray(x) - self.xc) - half, 0.0)
-        dy = np.asarray(y) - self.yc
-        return np.hypot(dx, dy) <= self.r0 - margin
-
-
-def default_bag_count(stadium: Stadium, d_bag: float) -> int:
-    return max(3, int(round(stadium.perimeter / (PAPER_SPACING_RATIO * d_bag))))
-
-
-@dataclass(frozen=True)
-class Rectangle:
-    """The W x H rectangle centred at (xc, yc) that holds a biaxial sample
-    (its edges are the walls' planes)."""
-    width: float
-    height: float
-    xc: float = 0.0
-    yc: float = 0.0
-
-    def __post_init__(self):
-        if not (self.width > 0 and self.height > 0):
-            raise ValueError(f"rectangle needs W > 0, H > 0, got W={self.width}, H={self.height}")
-
-    @property
-    def area(self) -> float:
-        return self.width * self.height
-
-    @property
-    def edges(self) -> tuple[float, float, float, float]:
-        """x_left, x_right, y_bottom, y_top."""
-        return (self.xc - 0.5 * self.width, self.xc + 0.5 * self.width,
-                self.yc - 0.5 * self.height, self.yc + 0.5 * self.height)
-
-    def bounds(self, margin: float) -> tuple[float, float, float, float]:
-        xl, xr, yb, yt = self.edges
-        return xl + margin, xr - margin, yb + margin, yt - margin
-
-    def contains(self, x: np.ndarray, y: np.ndarray, margin: np.ndarray | float = 0.0) -> np.ndarray:
-        xl, xr, yb, yt = self.bounds(0.0)
-        x, y = np.asarray(x), np.asarray(y)
-        return (x - margin >= xl) & (x + margin <= xr) & (y - margin >= yb) & (y + margin <= yt)
+MATERIALS = ROOT / "decks" / "lib" / "materials_paper.in"
 
 
 @dataclass
@@ -338,15 +240,6 @@ def write_growth(p: Particles, path: Path, soil_type: int = 2) -> None:
     path.write_text(f"# id d_final[m] of the soil disks\n{len(ids)}\n{rows}\n")
 
 
-def write_chains(p: Particles, path: Path) -> None:
-    """Deck include that sets `chains`, the chain specification of fix bag/chain
-    for the bags of this data file (one closed chain of consecutive IDs per bag)."""
-    spec = " ".join(f"chain ids {a} {b} closed" for a, b in p.chains)
-    path.write_text(f'# bag chains of {path.with_suffix(".data").name} (fix bag/chain syntax) and their number\n'
-                    f'variable chains index "{spec}"\n'
-                    f'variable nbags index {len(p.chains)}\n')
-
-
 def write_rectangle(spec: SampleSpec, seed: int, out: Path) -> tuple[Particles, Rectangle]:
     """Writes a biaxial sample: <out> (data), .growth (final diameters), .walls (wall planes)."""
     p, rect = rectangle_sample(spec, seed)
@@ -361,26 +254,64 @@ def write_rectangle(spec: SampleSpec, seed: int, out: Path) -> tuple[Particles, 
     return p, rect
 
 
+def scene_of(specs: list[BagSpec], p: Particles, seed: int, box, materials: Path, data: Path,
+             argv: list[str] | None = None) -> Scene:
+    """The scene description of bags built from `specs` (equal bags, stacked)."""
+    s0 = specs[0]
+    soil = p.type == 2
+    return Scene(B=s0.width, H=s0.height, d_bag=s0.d_bag, n_bag=p.chains[0][1] - p.chains[0][0] + 1,
+                 nbags=len(specs), pitch=(specs[1].yc - s0.yc) if len(specs) > 1 else s0.height + s0.d_bag,
+                 xc=s0.xc, yc=s0.yc, chains=list(p.chains), soil_count=s0.count, d_min=s0.d_min, d_max=s0.d_max,
+                 porosity=s0.porosity, start_scale=s0.start_scale,
+                 soil_d_final=(float(p.d_final[soil].min()), float(p.d_final[soil].max())), seed=seed,
+                 materials=str(materials), data=data.name, growth=data.with_suffix(".growth").name,
+                 box=[[float(box[0]), float(box[1])], [float(box[2]), float(box[3])],
+                      [-0.5 * s0.d_bag, 0.5 * s0.d_bag]],
+                 atoms=len(p), written_by=provenance(argv))
+
+
+def _check_options(a: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    for name in ("B", "H", "d_bag", "d_min", "d_max", "porosity", "aspect", "width"):
+        v = getattr(a, name)
+        if v is not None and not math.isfinite(v):
+            parser.error(f"--{name.replace('_', '-')} must be a finite number, got {v}")
+    for name, low in (("n_bag", 3), ("count", 1), ("bags", 1)):
+        v = getattr(a, name)
+        if v is not None and v < low:
+            parser.error(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
+    if not a.d_bag > 0:
+        parser.error(f"--d-bag must be > 0, got {a.d_bag}")
+
+
 def main(argv: list[str] | None = None) -> int:
-    a = argparse.ArgumentParser(description="Write a 2D soilbag (or, with --rectangle, a rectangular "
-                                "sample of its soil for the biaxial test) as a LIGGGHTS data file.")
-    a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m")
-    a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m")
-    a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m")
-    a.add_argument("--n-bag", type=int, default=None, help="bag particles (default: paper spacing ratio)")
+    a = argparse.ArgumentParser(description="Write a 2D soilbag, or a stack of bags, as a LIGGGHTS data file with "
+                                "its scene description (scene.json and the deck include scene.in beside it; "
+                                "docs/your_own_bag.md), or, with --rectangle, a rectangular sample of its soil for "
+                                "the biaxial test.")
+    a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m (default: the paper's 0.40)")
+    a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m (default: the paper's 0.10)")
+    a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m (default 0.005)")
+    a.add_argument("--n-bag", type=int, default=None,
+                   help="bag particles per bag (default: the paper's spacing ratio, 180 for its bag)")
     a.add_argument("--count", type=int, default=None, help="soil particles per bag (479) or in the rectangle (800)")
-    a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m")
-    a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m")
-    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag or rectangle")
-    a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching")
-    a.add_argument("--seed", type=int, default=1, help="random seed")
-    a.add_argument("--out", type=Path, required=True, help="data file to write")
+    a.add_argument("--d-min", type=float, default=0.004, help="smallest soil diameter before scaling, m (0.004)")
+    a.add_argument("--d-max", type=float, default=0.016, help="largest soil diameter before scaling, m (0.016)")
+    a.add_argument("--porosity", type=float, default=0.18, help="target 2D porosity in the bag or rectangle (0.18)")
+    a.add_argument("--bags", type=int, default=1, help="bags stacked vertically, touching (1)")
+    a.add_argument("--seed", type=int, default=1, help="random seed (1)")
+    a.add_argument("--materials", type=Path, default=MATERIALS,
+                   help=f"contact and bond parameters the decks include (default {MATERIALS.relative_to(ROOT)})")
+    a.add_argument("--out", type=Path, required=True,
+                   help="data file to write (its folder is created; scene.json, scene.in and <name>.growth go "
+                        "beside it)")
     r = a.add_argument_group("rectangular sample (biaxial test)")
     r.add_argument("--rectangle", action="store_true", help="write a rectangular soil sample instead of bags")
     r.add_argument("--aspect", type=float, default=2.0, help="height / width of the rectangle")
     r.add_argument("--width", type=float, default=None,
                    help="rectangle width, m (default: disks of the bag soil's size, from --B --H --d-bag)")
     args = a.parse_args(argv)
+    _check_options(args, a)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.rectangle:
         bag = BagSpec(args.B, args.H, args.d_bag)
         spec = SampleSpec(args.count or 800, args.aspect, args.width, args.d_min, args.d_max, args.porosity,
@@ -390,10 +321,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.out}: {len(p)} disks in {rect.width:.4f} x {rect.height:.4f} m, "
               f"diameters {1e3 * d.min():.2f}-{1e3 * d.max():.2f} mm")
         return 0
+    materials = args.materials.resolve()
+    if not materials.is_file():
+        a.error(f"--materials {args.materials}: no such file")
     args.count = args.count or 479
     specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
                      args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
-    p = build(specs, args.seed)
+    try:
+        p = build(specs, args.seed)
+    except (ValueError, RuntimeError) as e:
+        a.error(str(e))
     # The box must hold the bag flattened under load: at a vertical strain of 0.6
     # the constant-area shape (Eqs. 13, 10) is about 2.3 B wide for the paper's bag.
     margin = 2 * args.d_bag
@@ -402,8 +339,9 @@ def main(argv: list[str] | None = None) -> int:
     box = (-half_width, half_width, -0.5 * args.H - margin, top + margin)
     write_data(p, args.out, box, args.d_bag, f"soilbag B={args.B} H={args.H} bags={args.bags} seed={args.seed}")
     write_growth(p, args.out.with_suffix(".growth"))
-    write_chains(p, args.out.with_suffix(".chains"))
-    print(f"{args.out}: {len(p)} atoms, chains {p.chains}")
+    scene = scene_of(specs, p, args.seed, box, materials, args.out, argv)
+    js, inc = scene.write(args.out.parent)
+    print(f"{args.out}: {len(p)} atoms, chains {p.chains}; scene: {js}, deck include {inc}")
     return 0
 
 

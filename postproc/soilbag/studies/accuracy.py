@@ -1,15 +1,15 @@
 """Error against run time of the paper's cyclic test (issue 7): the sweep and its runs.
 
-    python3 -m soilbag.study run      # prepares the samples, runs the sweep (resumable)
-    python3 -m soilbag.study report   # docs/accuracy.md, docs/accuracy_pareto.png,
+    python3 -m soilbag study run      # prepares the samples, runs the sweep (resumable)
+    python3 -m soilbag study report   # docs/accuracy.md, docs/accuracy_pareto.png,
                                       # postproc/soilbag/data/accuracy.json
     make study                        # both
 
 Every run is decks/soilbag_cyclic (3 cycles, smooth plates, energy outputs on)
 at one MPI rank, two runs at a time at most (the machine is shared); each run
 folder gets run.json with its settings, steps, wall and CPU time.  The analysis
-is in soilbag.accuracy (errors, noise floor, Pareto front, indicators, energy
-balance); the page in soilbag.accuracy_report.
+is in soilbag.analysis.accuracy (errors, noise floor, Pareto front, indicators, energy
+balance); the page in soilbag.studies.accuracy_report.
 """
 from __future__ import annotations
 
@@ -18,19 +18,20 @@ import json
 import math
 import os
 import platform
-import re
 import signal
 import subprocess
 import sys
 import threading
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .readers import read_dump
-from .runner import ROOT, command
+from ..io.decks import materials
+from ..io.readers import read_dump
+from ..io.runner import ROOT, command
+from ..io.scene import load as load_scene
 
 DECKS = ROOT / "decks"
 OUT = ROOT / "runs" / "study"
@@ -51,26 +52,6 @@ EVERY_CHOICES = (1000, 1250, 2000, 2500, 5000, 10000)
 
 def every_for(dt: float) -> int:
     return min(EVERY_CHOICES, key=lambda e: abs(math.log(e * dt / OUTPUT_INTERVAL)))
-
-
-# --- the deck's parameters (one source of truth: decks/lib) -------------------------------
-
-def deck_variables(*files: Path) -> dict[str, float]:
-    """`variable NAME index VALUE` lines with a numeric VALUE of deck include files."""
-    out = {}
-    for f in files:
-        for line in Path(f).read_text().splitlines():
-            m = re.match(r"\s*variable\s+(\w+)\s+index\s+(\S+)", line)
-            if m:
-                try:
-                    out[m.group(1)] = float(m.group(2))
-                except ValueError:
-                    pass
-    return out
-
-
-def materials() -> dict[str, float]:
-    return deck_variables(DECKS / "lib" / "materials_paper.in", DECKS / "lib" / "plates_paper.in")
 
 
 # --- critical time step of a sample (src_fix/core/timestep.h through the tool) ----------
@@ -104,11 +85,12 @@ def scene_records(ids, types, radius, x, y, y_floor: float, y_top: float, bag_id
         lines.append(f"contact {ids[a]} {ids[b]} {kn[key]:.9g} {kt[key]:.9g} {beta:.9g} "
                      f"{r[a] - 0.5 * delta:.9g} {r[b] - 0.5 * delta:.9g}")
     index = {int(i): k for k, i in enumerate(ids)}
-    kbar_n_a = mat["pb_kn"] * 2 * 0.5 * 0.005   # pb_kn * 2 Rbar * 1 m, Rbar = d_bag/2
-    kbar_s_a = mat["pb_ks"] * 2 * 0.5 * 0.005
-    kbar_i = mat["pb_kn"] * 2.0 / 3.0 * (0.5 * 0.005) ** 3
     for a, b in zip(bag_ids, bag_ids[1:] + bag_ids[:1]):
         ia, ib = index[a], index[b]
+        rbar = min(r[ia], r[ib])                       # fix bag/chain's bond radius (lambda 1), 1 m thick
+        kbar_n_a = mat["pb_kn"] * 2 * rbar
+        kbar_s_a = mat["pb_ks"] * 2 * rbar
+        kbar_i = mat["pb_kn"] * 2.0 / 3.0 * rbar ** 3
         half = 0.5 * dist[ia, ib]
         lines.append(f"bond {a} {b} {kbar_n_a:.9g} {kbar_s_a:.9g} {kbar_i:.9g} {half:.9g} {half:.9g}")
     for k in range(len(ids)):
@@ -128,15 +110,16 @@ def critical_timestep(records: str, build: Path) -> tuple[float, str]:
     return float(words[1]), words[2].strip()
 
 
-def sample_timestep(atoms_dump: Path, build: Path, B: float = 0.40, H: float = 0.10, d_bag: float = 0.005,
-                    y_top: float | None = None) -> tuple[float, str]:
+def sample_timestep(atoms_dump: Path, build: Path, y_top: float | None = None) -> tuple[float, str]:
     """Critical time step of a sample from a dump with id type radius x y (the
-    preparation's prep_atoms.dump or a snapshot); plates at the prepared sample's
-    positions unless `y_top` gives the top plate's."""
+    preparation's prep_atoms.dump or a snapshot), the geometry from the scene
+    description of the dump's folder; plates at the prepared sample's positions
+    unless `y_top` gives the top plate's."""
+    scene = load_scene(Path(atoms_dump).parent)
     f = read_dump(atoms_dump)[-1].sorted_by("id")
     mat = materials()
-    y_floor = -0.5 * H - 0.5 * d_bag
-    top = 0.5 * H + 0.5 * d_bag if y_top is None else y_top
+    y_floor = scene.yc - 0.5 * scene.H - 0.5 * scene.d_bag
+    top = (scene.yc + (scene.nbags - 1) * scene.pitch + 0.5 * scene.H + 0.5 * scene.d_bag) if y_top is None else y_top
     bag = [int(i) for i, t in zip(f["id"], f["type"]) if t == 1]
     return critical_timestep(scene_records(f["id"], f["type"], f["radius"], f["x"], f["y"], y_floor, top,
                                            bag, mat), build)
@@ -219,7 +202,7 @@ RESOLUTION = [(479, 1), (479, 11), (479, 21), (240, 1), (240, 11), (958, 1), (95
 
 
 def prepare_samples(build: Path, resolution: bool, log) -> dict[str, dict]:
-    """Prepared samples (soilbag.paper.prepare: generation, preparation at one
+    """Prepared samples (soilbag.studies.paper.prepare: generation, preparation at one
     rank, the paper's fabric acceptance), each with its critical time step;
     cached in runs/study/samples.json."""
     from . import paper
@@ -267,7 +250,7 @@ def run_one(spec: Spec, sample: dict, build: Path, log) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     prep = Path(sample["folder"])
     variables = {"libdir": DECKS / "lib", "out": folder, "restart": prep / "soil_packed.restart",
-                 "chainfile": prep / "bag.chains", **spec.variables()}
+                 "scenedir": prep, **spec.variables()}
     cmd = command(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", spec.np, variables, build)
     log(f"start {spec.name} ({spec.group}): {spec.variables()}")
     start = time.monotonic()
