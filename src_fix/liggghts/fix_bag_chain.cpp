@@ -18,6 +18,7 @@
 
 #include <mpi.h>
 
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -31,6 +32,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_bag_chain_segments.h"
 #include "group.h"
 #include "memory.h"
 #include "modify.h"
@@ -69,7 +71,7 @@ enum Entry {
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
       leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false),
-      three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
+      three_d_(domain->dimension == 3), creating_segments_(false), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
       dt_limit_(kInf), local_rows_max_(0) {
   const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
@@ -166,9 +168,22 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       else if (!std::strcmp(v, "error")) leak_error_ = true;
       else fail(std::string("keyword 'leak_action' needs 'warn' or 'error', got '") + v + "'");
       iarg += 2;
+    } else if (!std::strcmp(key, "segments")) {
+      // the law is parsed and checked by fix bag/chain/segments (created in post_create)
+      const int n = FixBagChainSegments::count_args(iarg + 1, narg, arg);
+      if (n == 0) fail("keyword 'segments' needs 'type T kn value [kt value] [mu value] [gamman value] [gammat value]'");
+      segment_args_.assign(arg + iarg + 1, arg + iarg + 1 + n);
+      iarg += 1 + n;
     } else {
       fail(std::string("unknown keyword '") + key + "'");
     }
+  }
+  if (!segment_args_.empty()) {
+    if (three_d_) fail("keyword 'segments' is for 2D (dimension 2)");
+    if (law_.breakable())
+      fail("keyword 'segments' needs unbreakable bonds (a broken bond's segment would stay): drop 'strength'");
+    if (periodic_)
+      fail("keyword 'segments' does not support periodic boundaries in x or y (use 'boundary f f p' or 'f f f')");
   }
   if (leak_every_ > 0 && leak_group_.empty() && !(leak_stretch_ > 0.0))
     fail("keyword 'leak N none' checks the bonds only and needs 'leak_stretch' (the strain limit)");
@@ -265,6 +280,26 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     size_local_rows = 0;
     local_freq = local_every_;
   }
+}
+
+// The segment contacts live in their own fix (its own callbacks and restart
+// record), created here, after this fix is in the list, with the ID <ID>_segments.
+void FixBagChain::post_create() {
+  if (segment_args_.empty()) return;
+  const std::string sid = std::string(id) + "_segments";
+  std::vector<std::string> words = {sid, group->names[igroup], "bag/chain/segments", id};
+  words.insert(words.end(), segment_args_.begin(), segment_args_.end());
+  std::vector<char *> argv;
+  for (std::string &w : words) argv.push_back(&w[0]);
+  creating_segments_ = true;
+  modify->add_fix(static_cast<int>(argv.size()), argv.data());
+  creating_segments_ = false;
+}
+
+void FixBagChain::pre_delete(bool) {
+  if (segment_args_.empty()) return;
+  const std::string sid = std::string(id) + "_segments";
+  if (modify->find_fix(sid.c_str()) >= 0) modify->delete_fix(sid.c_str());
 }
 
 FixBagChain::~FixBagChain() {
@@ -506,9 +541,11 @@ void FixBagChain::init_leak_check() {
   }
   const std::vector<double> g = gather_atoms();
   leak_length_.resize(bonds_.size());
+  // with the segment contacts a stretched bond opens no gap: the gap rule does not apply
   for (size_t b = 0; b < bonds_.size(); ++b)
-    leak_length_[b] = leak_stretch_ > 0.0 ? r0_[b] * (1.0 + leak_stretch_)
-                                          : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
+    leak_length_[b] = leak_stretch_ > 0.0        ? r0_[b] * (1.0 + leak_stretch_)
+                      : !segment_args_.empty() ? kInf
+                                               : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
 }
 
 void FixBagChain::end_of_step() { check_leaks(); }

@@ -47,6 +47,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   int maxsize_restart() override;
   void *extract(const char *, int &) override;
   double memory_usage() override;
+  void post_create() override;        // creates the segment contacts' fix (keyword 'segments')
+  void pre_delete(bool) override;     // and deletes it with this one
 
   /// Bonds computed by this rank at the last force computation (kBond; A is
   /// the atom of lower ID, owned here; f is the force on A, dashpots included).
@@ -63,6 +65,17 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   bool chain_closed(int chain) const { return chains_[chain].closed; }
   soilbag::core::ChainShape chain_shape(int chain);
   double critical_timestep() const { return dt_limit_; }
+  /// Per chain atom (flat index, chain after chain): x y z radius mass owned ingroup (collective).
+  std::vector<double> gather_atoms() const;
+
+  // Topology for the segment contacts (fix_bag_chain_segments.h): bond b joins
+  // the chain-order atoms `first` and `second` of chain `chain`.
+  int bond_count() const { return static_cast<int>(bonds_.size()); }
+  void bond_atoms(int b, int &first, int &second, int &chain) const {
+    first = atoms_[bonds_[b].pa], second = atoms_[bonds_[b].pb], chain = bonds_[b].chain;
+  }
+  bool segments_enabled() const { return !segment_args_.empty(); }
+  bool creating_segments() const { return creating_segments_; }
 
   static constexpr int kBlock = 14;  // global vector entries per block (fix-wide, then per chain)
   static constexpr int kLeakEntries = 2;  // then: atoms outside their bag, over-stretched bonds (leak check)
@@ -120,6 +133,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   std::vector<int> leaked_, stretched_;  // already reported (atom IDs, bond indices; sorted)
   double leak_count_[kLeakEntries];
   bool three_d_;
+  std::vector<std::string> segment_args_;  // keyword 'segments': its law, for fix bag/chain/segments
+  bool creating_segments_;
 
   double **slots_;
   int slots_nmax_;
@@ -136,7 +151,6 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   int local_index(int tag) const;
   int find_slot(int i, int bond) const;
   void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
-  std::vector<double> gather_atoms() const;
   void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
   void min_image(double *d) const;
   std::string bond_name(int b) const;
