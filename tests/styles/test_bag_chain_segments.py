@@ -25,7 +25,8 @@ from soilbag.bagdata import write_data
 from soilbag.readers import read_dump, read_thermo
 
 RB, RHO_B, RHO_S = 0.0025, 440.0, 2650.0
-BOX = ((-0.08, 0.08), (-0.06, 0.16), (-0.0025, 0.0025))
+BOX = ((-0.08, 0.08), (-0.04, 0.04), (-0.0025, 0.0025))       # 2 ranks: split at x = 0
+BOX_TALL = ((-0.08, 0.08), (-0.06, 0.16), (-0.0025, 0.0025))  # 2 ranks: split at y = 0.05
 KN = 9.9e6          # bag-soil normal stiffness of the paper (per metre)
 KN_BB = 5e6         # bag-bag
 P = "ERROR: Fix bag/chain bag: keyword 'segments': "
@@ -46,6 +47,14 @@ def frames(folder, name="traj.dump"):
 
 def last_thermo(folder):
     return read_thermo(folder / "log.liggghts")[0]
+
+
+def assert_split(folder, ranks):
+    """At 2 ranks both own atoms (the scene crosses the processors' boundary)."""
+    if ranks > 1:
+        lows = [float(l.split()[5]) for l in (folder / "log.liggghts").read_text().splitlines()
+                if l.startswith("Nlocal:")]
+        assert lows and min(lows) >= 1, "a rank owns no atom: the scene does not cross the ranks' boundary"
 
 
 def segment_distance(p, a, b):
@@ -69,6 +78,7 @@ def test_disk_pressed_onto_a_bond_lever_rule_and_overlap(tmp_path, ranks, t):
     write_data(tmp_path / "disk.data", x, [2 * RB, 2 * RB, 2 * rp], [RHO_B, RHO_B, RHO_S], BOX, types=[1, 1, 2],
                ntypes=2)
     run("bag_chain_segments_disk.in", tmp_path, np=ranks, fy=-force, gamma=500, steps=20000, stress=1)
+    assert_split(tmp_path, ranks)
     (_, f), = frames(tmp_path, "final.dump")
     xa, xb, xp = (np.array([f["x"][k], f["y"][k]]) for k in range(3))
     dist, s = segment_distance(xp, xa, xb)
@@ -97,10 +107,10 @@ def test_disk_pressed_onto_a_bond_lever_rule_and_overlap(tmp_path, ranks, t):
 SLIDE_N, SLIDE_DRIVE, SLIDE_MU = 10.0, 15.0, 0.3
 
 
-def slide_scene(folder, n=11, spacing=0.007, rp=0.002):
+def slide_scene(folder, n=11, spacing=0.007, rp=0.002, x0=-0.020):
     """n bag particles from x = -35 mm at 7 mm (gaps of 2 mm under a 4 mm disk),
-    the disk resting on the chain near its left end."""
-    x = [[-0.035 + k * spacing, 0.0] for k in range(n)] + [[-0.030, RB + rp - 2e-6]]
+    the disk resting on the chain at x0 (from -20 mm it slides across x = 0)."""
+    x = [[-0.035 + k * spacing, 0.0] for k in range(n)] + [[x0, RB + rp - 2e-6]]
     write_data(folder / "slide.data", np.array(x), [2 * RB] * n + [2 * rp], [RHO_B] * n + [RHO_S], BOX,
                types=[1] * n + [2], ntypes=2)
     return n
@@ -108,7 +118,7 @@ def slide_scene(folder, n=11, spacing=0.007, rp=0.002):
 
 def slide_vars(**kw):
     v = dict(data="slide.data", nbag=11, kt=9.9e5, mu=SLIDE_MU, gn=5e4, fx=SLIDE_DRIVE, fy=-SLIDE_N, gamma=0,
-             steps=12000, every=20, dump=1)
+             steps=14000, every=20, dump=1)
     v.update(kw)
     return v
 
@@ -121,6 +131,7 @@ def test_disk_sliding_over_nodes_feels_a_constant_normal_force_and_mu_n(tmp_path
     contact's forces and torques sum to zero with their moments."""
     n = slide_scene(tmp_path)
     run("bag_chain_segments_disk.in", tmp_path, np=ranks, **slide_vars())
+    assert_split(tmp_path, ranks)
     fr = frames(tmp_path)
     xs, normal, fric, lz = [], [], [], []
     for step, f in fr:
@@ -140,7 +151,7 @@ def test_disk_sliding_over_nodes_feels_a_constant_normal_force_and_mu_n(tmp_path
     print(f"nodes crossed {crossed}; normal force {normal.min():.12f}..{normal.max():.12f} N/m; "
           f"friction/normal {(-fric / normal).min():.12f}..{(-fric / normal).max():.12f}; "
           f"moment balance {np.abs(lz).max():.1e}")
-    assert crossed >= 4
+    assert crossed >= 4 and min(xs) < 0 < max(xs)
     assert np.abs(normal - SLIDE_N).max() < 1e-8 * SLIDE_N
     assert np.abs(-fric - SLIDE_MU * normal).max() < 1e-8 * SLIDE_N
     assert np.abs(lz).max() < 1e-12
@@ -160,7 +171,7 @@ def test_without_segments_the_sliding_disk_falls_into_the_gaps(tmp_path):
 # Energy: a disk riding a free chain (no damping, no friction)
 
 def free_chain_scene(folder, n=15, spacing=0.006, rp=0.003):
-    x = [[-0.042 + k * spacing, 0.0] for k in range(n)] + [[-0.03, RB + rp + 1e-4]]
+    x = [[-0.042 + k * spacing, 0.0] for k in range(n)] + [[-0.02, RB + rp + 1e-4]]
     v = np.zeros((n + 1, 2))
     v[-1] = (1.0, -0.05)
     write_data(folder / "free.data", np.array(x), [2 * RB] * n + [2 * rp], [RHO_B] * n + [RHO_S], BOX,
@@ -211,11 +222,12 @@ def test_energy_is_conserved_for_a_disk_riding_a_free_chain(tmp_path, ranks):
         n = free_chain_scene(folder)
         run("bag_chain_segments_free.in", folder, np=ranks, fy_disk=-5, dt=dt, steps=int(0.03 / dt),
             every=int(1e-4 / dt))
+        assert_split(folder, ranks)
         e, x_end = total_energy(folder, n, -5.0)
         devs[dt] = np.abs(e - e[0]).max() / e[0]
-        print(f"dt {dt:g} s: energy {e[0]:.6g} J/m, largest deviation {devs[dt]:.2e} of it; disk from x = -0.03 "
+        print(f"dt {dt:g} s: energy {e[0]:.6g} J/m, largest deviation {devs[dt]:.2e} of it; disk from x = -0.02 "
               f"to {x_end:.4f} m")
-        assert x_end > -0.006
+        assert x_end > 0.004
     assert devs[1e-6] < 1e-5
     if 2e-6 in devs:
         assert devs[2e-6] > 1.5 * devs[1e-6]
@@ -232,6 +244,7 @@ def test_disk_passes_a_wide_gap_without_segments_and_is_held_with_them(tmp_path,
     x = np.array([[-0.006, 0.0], [0.006, 0.0], [0.0, 0.006]])
     write_data(tmp_path / "disk.data", x, [2 * RB] * 3, [RHO_B, RHO_B, RHO_S], BOX, types=[1, 1, 2], ntypes=2)
     run("bag_chain_segments_disk.in", tmp_path, np=ranks, fy=-force, gamma=60, steps=40000, segments=segments)
+    assert_split(tmp_path, ranks)
     (_, f), = frames(tmp_path, "final.dump")
     y = f["y"][2]
     print(f"segments {segments}: disk at y = {y:.6e} m")
@@ -257,7 +270,7 @@ def rings_scene(folder):
     yb = r * math.cos(dth / 2) + 2 * RB + 1e-4 + r
     b = [(r * math.cos(-math.pi / 2 + k * dth), yb + r * math.sin(-math.pi / 2 + k * dth)) for k in range(n)]
     write_data(folder / "rings.data", np.array(a + b + [(0.0, 0.0)]), [2 * RB] * (2 * n) + [0.004],
-               [RHO_B] * (2 * n) + [RHO_S], BOX, types=[1] * (2 * n) + [2], ntypes=2)
+               [RHO_B] * (2 * n) + [RHO_S], BOX_TALL, types=[1] * (2 * n) + [2], ntypes=2)
     return -r * math.cos(dth / 2) - RB  # floor touching A's lowest particles
 
 
@@ -286,6 +299,7 @@ def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, ranks, segme
         chains=f"chain ids 1 {n} closed chain ids {n + 1} {2 * n} closed", pb_kn=1e10, pb_ks=1e9, floor=floor,
         floor_on=1, fy_top=-RING_LOAD, top_first=n + 1, top_last=2 * n, alpha=0.3, dt=2e-6, steps=40000,
         every=2000, leak=1)
+    assert_split(tmp_path, ranks)
     crossing = 0
     for step, f in frames(tmp_path):
         x = np.column_stack([f["x"], f["y"]])
@@ -311,22 +325,26 @@ def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, ranks, segme
 # Restart: the tangential history of the segment contacts
 
 def test_restart_continues_the_sliding_contact_exactly(tmp_path):
-    """3000 steps, restart, 3000 steps equals 6000 uninterrupted ones (a rolling
-    disk with sticking friction: the history carries the tangential force).
-    Written at 2 ranks, read at 1 and 2.  Redefined under another fix ID the
-    history is not read, and the run differs."""
+    """3000 steps, restart, 3000 steps equals 6000 uninterrupted ones (a disk
+    rolling over node 6 with sticking friction: the histories of the capsules and
+    of the node terms carry the tangential force).  The first half runs at 2
+    ranks, and the disk crosses the ranks' boundary at x = 0 in it (its records
+    migrate); read at 1 and 2 ranks.  Redefined under another fix ID the history
+    is not read, and the run differs."""
     v = slide_vars(fx=2.0, gn=0, dump=0, every=1000)
     for d in ("full", "half", "c1", "c2", "other"):
         (tmp_path / d).mkdir()
-        slide_scene(tmp_path / d)
+        slide_scene(tmp_path / d, x0=-1e-4)
     run("bag_chain_segments_disk.in", tmp_path / "full", np=1, **{**v, "steps": 6000})
     run("bag_chain_segments_disk.in", tmp_path / "half", np=2, **{**v, "steps": 3000, "write_restart": 1})
     (_, full), = frames(tmp_path / "full", "final.dump")
     law = dict(nbag=11, kt=9.9e5, mu=SLIDE_MU, gn=0, fx=2.0, fy=-SLIDE_N, steps=3000)
     for d, np_, fixid in (("c1", 1, "bag"), ("c2", 2, "bag"), ("other", 1, "other")):
         (tmp_path / d / "disk.restart").symlink_to(tmp_path / "half" / "disk.restart")
+        assert_split(tmp_path / "half", 2)
         run("bag_chain_segments_disk_restart.in", tmp_path / d, np=np_, fixid=fixid, **law)
         (_, cont), = frames(tmp_path / d, "final.dump")
+        assert full["x"][11] > 0 and cont["x"][11] > 0
         dx = max(np.abs(cont[c] - full[c]).max() for c in ("x", "y"))
         dw = np.abs(cont["omegaz"] - full["omegaz"]).max()
         print(f"{d}: positions within {dx:.1e} m, spins within {dw:.1e} rad/s")
