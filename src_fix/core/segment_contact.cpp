@@ -5,41 +5,57 @@
 namespace soilbag {
 namespace core {
 
-bool disk_contact_2d(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dt, bool update_history,
-                     double *shear, DiskContact2D &out) {
-  out = DiskContact2D();
-  // the pair style's arithmetic, in its order (pair_gran, surface_model_default,
-  // normal_model_hooke_stiffness, tangential_model_history of LIGGGHTS 3.8)
-  const double dx = i.x - j.x, dy = i.y - j.y;
-  const double rsq = dx * dx + dy * dy;
+namespace {
+
+// One touching contact's result, small enough to stay in registers when inlined.
+struct Term {
+  double delta, enx, eny, cri, fn, fx, fy, ti, tj, energy;
+  bool sliding;
+};
+
+// The touching contact from the offset d = x_i - x_j and r = |d| (computed by the
+// caller as the pair style does: rsq = dx^2 + dy^2, r = sqrt(rsq)), in the pair
+// style's arithmetic and order (pair_gran, surface_model_default,
+// normal_model_hooke_stiffness, tangential_model_history of LIGGGHTS 3.8).  j.m is
+// read only when the law has dashpots, `shear` only with a tangential spring.
+inline Term touching_contact(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dx, double dy, double r,
+                             double dt, bool update_history, double *shear) {
+  Term t;
   const double radsum = i.r + j.r;
-  if (rsq >= radsum * radsum) {
-    shear[0] = shear[1] = 0.0;
-    return false;
-  }
-  const double r = std::sqrt(rsq);
   const double rinv = 1.0 / r;
   const double enx = dx * rinv, eny = dy * rinv;
   const double vr1 = i.vx - j.vx, vr2 = i.vy - j.vy;
   const double vn = vr1 * enx + vr2 * eny;
-  const double vt1 = vr1 - vn * enx, vt2 = vr2 - vn * eny;
   const double deltan = radsum - r;
-  const double cri = i.r - 0.5 * deltan, crj = j.r - 0.5 * deltan;
+  const double cri = i.r - 0.5 * deltan;
+  const bool damped = law.gamman > 0.0 || law.gammat > 0.0;
+  const double meff = damped ? i.m * j.m / (i.m + j.m) : 0.0;
+  const double fn = law.kn * deltan - (damped ? law.gamman * meff * vn : 0.0);
+  t.delta = deltan, t.enx = enx, t.eny = eny, t.cri = cri, t.fn = fn, t.sliding = false;
+  if (!(law.kt > 0.0) && !(law.gammat > 0.0)) {  // no tangential force (the paper's bag contacts)
+    if (shear) shear[0] = shear[1] = 0.0;
+    t.fx = fn * enx;
+    t.fy = fn * eny;
+    t.ti = t.tj = 0.0;
+    t.energy = 0.5 * law.kn * deltan * deltan;
+    return t;
+  }
+  double zero[2] = {0.0, 0.0};
+  double *sh = shear ? shear : zero;
+  const double vt1 = vr1 - vn * enx, vt2 = vr2 - vn * eny;
+  const double crj = j.r - 0.5 * deltan;
   const double wr3 = (cri * i.w + crj * j.w) * rinv;
   const double vtr1 = vt1 + dy * wr3;  // vt - (delta x wr), delta_z = 0
   const double vtr2 = vt2 - dx * wr3;
-  const double meff = i.m * j.m / (i.m + j.m);
-
-  const double fn = law.kn * deltan - law.gamman * meff * vn;
   if (update_history) {
-    shear[0] += vtr1 * dt;
-    shear[1] += vtr2 * dt;
-    const double rsht = shear[0] * enx + shear[1] * eny;
-    shear[0] -= rsht * enx;
-    shear[1] -= rsht * eny;
+    sh[0] += vtr1 * dt;
+    sh[1] += vtr2 * dt;
+    const double rsht = sh[0] * enx + sh[1] * eny;
+    sh[0] -= rsht * enx;
+    sh[1] -= rsht * eny;
   }
-  const double shrmag = std::sqrt(shear[0] * shear[0] + shear[1] * shear[1]);
-  double ft1 = -(law.kt * shear[0]), ft2 = -(law.kt * shear[1]);
+  const double shrmag = std::sqrt(sh[0] * sh[0] + sh[1] * sh[1]);
+  double ft1 = -(law.kt * sh[0]), ft2 = -(law.kt * sh[1]);
   const double ft_shear = law.kt * shrmag;
   const double ft_friction = law.mu * std::fabs(fn);
   if (ft_shear > ft_friction) {
@@ -48,42 +64,49 @@ bool disk_contact_2d(const GranularLaw &law, const Disk2D &i, const Disk2D &j, d
       ft1 *= ratio;
       ft2 *= ratio;
       if (update_history) {
-        shear[0] = -ft1 / law.kt;
-        shear[1] = -ft2 / law.kt;
+        sh[0] = -ft1 / law.kt;
+        sh[1] = -ft2 / law.kt;
       }
     } else {
       ft1 = ft2 = 0.0;
     }
-    out.sliding = true;
+    t.sliding = true;
   } else {
-    const double gammat = law.gammat * meff;
+    const double gammat = damped ? law.gammat * meff : 0.0;
     ft1 -= gammat * vtr1;
     ft2 -= gammat * vtr2;
   }
   const double tor3 = enx * ft2 - eny * ft1;
-  out.touching = true;
-  out.delta = deltan;
-  out.nx = enx;
-  out.ny = eny;
-  out.fn = fn;
-  out.fx = fn * enx + ft1;
-  out.fy = fn * eny + ft2;
-  out.ti = -cri * tor3;
-  out.tj = -crj * tor3;
-  out.xc = i.x - cri * enx;
-  out.yc = i.y - cri * eny;
-  out.energy = 0.5 * law.kn * deltan * deltan + 0.5 * law.kt * (shear[0] * shear[0] + shear[1] * shear[1]);
+  t.fx = fn * enx + ft1;
+  t.fy = fn * eny + ft2;
+  t.ti = -cri * tor3;
+  t.tj = -crj * tor3;
+  t.energy = 0.5 * law.kn * deltan * deltan + 0.5 * law.kt * (sh[0] * sh[0] + sh[1] * sh[1]);
+  return t;
+}
+
+// The pair style's contact of i and j, if they touch (the node terms).
+inline bool node_contact(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dt, bool update_history,
+                         double *shear, Term &t) {
+  const double dx = i.x - j.x, dy = i.y - j.y;
+  const double rsq = dx * dx + dy * dy;
+  const double radsum = i.r + j.r;
+  if (rsq >= radsum * radsum) {
+    if (shear) shear[0] = shear[1] = 0.0;
+    return false;
+  }
+  t = touching_contact(law, i, j, dx, dy, std::sqrt(rsq), dt, update_history, shear);
   return true;
 }
 
-CapsulePoint capsule_nearest(double px, double py, double ax, double ay, double bx, double by, double ra, double rb) {
+inline CapsulePoint nearest(double px, double py, double ax, double ay, double bx, double by, double ra, double rb) {
   CapsulePoint c;
   const double dx = bx - ax, dy = by - ay;
   const double ux = px - ax, uy = py - ay;
   const double l2 = dx * dx + dy * dy;
   double s;
   if (ra == rb) {
-    s = l2 > 0.0 ? (ux * dx + uy * dy) / l2 : 0.0;
+    s = (ux * dx + uy * dy) * segment_inv_l2(ax, ay, bx, by);  // as the fast kernel
   } else {
     const double l = std::sqrt(l2);
     const double g = l > 0.0 ? (rb - ra) / l : (rb > ra ? 1.0 : -1.0);
@@ -103,8 +126,41 @@ CapsulePoint capsule_nearest(double px, double py, double ax, double ay, double 
   } else {
     c.s = s, c.end = -1, c.cx = ax + s * dx, c.cy = ay + s * dy, c.rc = ra + s * (rb - ra);
   }
-  c.gap = std::hypot(px - c.cx, py - c.cy) - c.rc;
+  c.ex = px - c.cx;
+  c.ey = py - c.cy;
+  c.dist = std::sqrt(c.ex * c.ex + c.ey * c.ey);
+  c.gap = c.dist - c.rc;
   return c;
+}
+
+}  // namespace
+
+bool disk_contact_2d(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dt, bool update_history,
+                     double *shear, DiskContact2D &out) {
+  Term t;
+  if (!node_contact(law, i, j, dt, update_history, shear, t)) {
+    out.touching = out.sliding = false;
+    out.delta = out.fn = out.fx = out.fy = out.ti = out.tj = out.energy = 0.0;
+    return false;
+  }
+  out.touching = true;
+  out.sliding = t.sliding;
+  out.delta = t.delta;
+  out.nx = t.enx;
+  out.ny = t.eny;
+  out.fn = t.fn;
+  out.fx = t.fx;
+  out.fy = t.fy;
+  out.ti = t.ti;
+  out.tj = t.tj;
+  out.xc = i.x - t.cri * t.enx;
+  out.yc = i.y - t.cri * t.eny;
+  out.energy = t.energy;
+  return true;
+}
+
+CapsulePoint capsule_nearest(double px, double py, double ax, double ay, double bx, double by, double ra, double rb) {
+  return nearest(px, py, ax, ay, bx, by, ra, rb);
 }
 
 double segment_distance(double px, double py, double ax, double ay, double bx, double by) {
@@ -112,52 +168,66 @@ double segment_distance(double px, double py, double ax, double ay, double bx, d
   const double l2 = dx * dx + dy * dy;
   double s = l2 > 0.0 ? ((px - ax) * dx + (py - ay) * dy) / l2 : 0.0;
   s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-  return std::hypot(px - ax - s * dx, py - ay - s * dy);
+  const double ex = px - ax - s * dx, ey = py - ay - s * dy;
+  return std::sqrt(ex * ex + ey * ey);
 }
 
 bool segment_contact_2d(const GranularLaw &law, const Disk2D &p, const Disk2D &a, const Disk2D &b, double weight,
                         double dt, bool update_history, double *hist, SegmentContact2D &out) {
-  out = SegmentContact2D();
-  double scratch[kSegmentHistory] = {0, 0, 0, 0, 0, 0};
-  double *h = hist ? hist : scratch;
-  out.at = capsule_nearest(p.x, p.y, a.x, a.y, b.x, b.y, a.r, b.r);
-  if (!(out.at.gap < p.r)) {
-    for (int k = 0; k < kSegmentHistory; ++k) h[k] = 0.0;
+  const CapsulePoint at = nearest(p.x, p.y, a.x, a.y, b.x, b.y, a.r, b.r);
+  out.touching = false;
+  // touching: the pair style's test rsq < (r_p + r_c)^2 where the radius is
+  // constant (at an end, or equal end radii), else the hull's gap
+  const double rsq = at.ex * at.ex + at.ey * at.ey, radsum = p.r + at.rc;
+  const bool touching = at.end >= 0 || a.r == b.r ? rsq < radsum * radsum : at.gap < p.r;
+  if (!touching) {
+    if (hist)
+      for (int k = 0; k < kSegmentHistory; ++k) hist[k] = 0.0;
     return false;
   }
-  const double s = out.at.s, s1 = 1.0 - s;
-  Disk2D v;  // the virtual disk at the nearest axis point (a bag particle itself at an end)
-  if (out.at.end == 0) {
-    v = a;
-  } else if (out.at.end == 1) {
-    v = b;
+  const double s = at.s, s1 = 1.0 - s;
+  Term cap;
+  // the virtual disk at the nearest axis point; at an end it is that bag particle,
+  // and the offset and distance are bit for bit those of the pair contact with it
+  if (at.end >= 0) {
+    cap = touching_contact(law, p, at.end == 0 ? a : b, at.ex, at.ey, at.dist, dt, update_history, hist);
   } else {
-    v.x = out.at.cx;
-    v.y = out.at.cy;
+    Disk2D v;
+    v.x = at.cx;
+    v.y = at.cy;
     v.vx = s1 * a.vx + s * b.vx;
     v.vy = s1 * a.vy + s * b.vy;
     v.w = s1 * a.w + s * b.w;
-    v.r = out.at.rc;
-    v.m = 1.0 / (s1 * s1 / a.m + s * s / b.m);
+    v.r = at.rc;
+    v.m = law.gamman > 0.0 || law.gammat > 0.0 ? 1.0 / (s1 * s1 / a.m + s * s / b.m) : 0.0;
+    cap = touching_contact(law, p, v, at.ex, at.ey, at.dist, dt, update_history, hist);
   }
-  if (!disk_contact_2d(law, p, v, dt, update_history, h, out.cap)) {  // round-off at first touch
-    for (int k = 0; k < kSegmentHistory; ++k) h[k] = 0.0;
-    return false;
-  }
-  out.touching = true;
-  out.touch_a = disk_contact_2d(law, p, a, dt, update_history, h + 2, out.node_a);
-  out.touch_b = disk_contact_2d(law, p, b, dt, update_history, h + 4, out.node_b);
+  Term na, nb;
+  out.touch_a = node_contact(law, p, a, dt, update_history, hist ? hist + 2 : nullptr, na);
+  out.touch_b = node_contact(law, p, b, dt, update_history, hist ? hist + 4 : nullptr, nb);
+  if (!out.touch_a) na.fx = na.fy = na.ti = na.tj = na.energy = 0.0;
+  if (!out.touch_b) nb.fx = nb.fy = nb.ti = nb.tj = nb.energy = 0.0;
   const double w = weight;
-  out.fp[0] = w * (out.cap.fx - out.node_a.fx - out.node_b.fx);
-  out.fp[1] = w * (out.cap.fy - out.node_a.fy - out.node_b.fy);
-  out.fa[0] = w * (out.node_a.fx - s1 * out.cap.fx);
-  out.fa[1] = w * (out.node_a.fy - s1 * out.cap.fy);
-  out.fb[0] = w * (out.node_b.fx - s * out.cap.fx);
-  out.fb[1] = w * (out.node_b.fy - s * out.cap.fy);
-  out.tp = w * (out.cap.ti - out.node_a.ti - out.node_b.ti);
-  out.ta = w * (s1 * out.cap.tj - out.node_a.tj);
-  out.tb = w * (s * out.cap.tj - out.node_b.tj);
-  out.energy = w * (out.cap.energy - out.node_a.energy - out.node_b.energy);
+  out.touching = true;
+  out.sliding = cap.sliding;
+  out.s = s;
+  out.rc = at.rc;
+  out.overlap = cap.delta;
+  out.xc[0] = p.x - cap.cri * cap.enx;
+  out.xc[1] = p.y - cap.cri * cap.eny;
+  out.fcap[0] = cap.fx, out.fcap[1] = cap.fy;
+  out.fna[0] = na.fx, out.fna[1] = na.fy;
+  out.fnb[0] = nb.fx, out.fnb[1] = nb.fy;
+  out.fp[0] = w * (cap.fx - na.fx - nb.fx);
+  out.fp[1] = w * (cap.fy - na.fy - nb.fy);
+  out.fa[0] = w * (na.fx - s1 * cap.fx);
+  out.fa[1] = w * (na.fy - s1 * cap.fy);
+  out.fb[0] = w * (nb.fx - s * cap.fx);
+  out.fb[1] = w * (nb.fy - s * cap.fy);
+  out.tp = w * (cap.ti - na.ti - nb.ti);
+  out.ta = w * (s1 * cap.tj - na.tj);
+  out.tb = w * (s * cap.tj - nb.tj);
+  out.energy = w * (cap.energy - na.energy - nb.energy);
   return true;
 }
 

@@ -42,6 +42,8 @@
 #ifndef SOILBAG_CORE_SEGMENT_CONTACT_H
 #define SOILBAG_CORE_SEGMENT_CONTACT_H
 
+#include <cmath>
+
 #include "timestep.h"
 
 namespace soilbag {
@@ -88,6 +90,7 @@ bool disk_contact_2d(const GranularLaw &law, const Disk2D &i, const Disk2D &j, d
 /// `gap` = |P - c| - r(s) (negative inside).  Exact for ra != rb too.
 struct CapsulePoint {
   double s = 0.0, cx = 0.0, cy = 0.0, rc = 0.0, gap = 0.0;
+  double ex = 0.0, ey = 0.0, dist = 0.0;  ///< P - c and its length
   int end = -1;  ///< 0: clamped at A, 1: clamped at B, -1: interior
 };
 CapsulePoint capsule_nearest(double px, double py, double ax, double ay, double bx, double by, double ra, double rb);
@@ -99,22 +102,105 @@ double segment_distance(double px, double py, double ax, double ay, double bx, d
 /// node replicas' tangential springs (2 components each).
 constexpr int kSegmentHistory = 6;
 
-/// What one (P, segment AB) pair adds (the weight w already applied).
+/// What one (P, segment AB) pair adds (the weight w already applied to the net
+/// forces, torques and energy; the three terms' own forces on P unweighted).
+/// Compact: the fix keeps one per touching pair as its last result.
 struct SegmentContact2D {
-  bool touching = false;      ///< P overlaps the capsule
-  bool touch_a = false, touch_b = false;  ///< P overlaps the disks A, B (the pair style's contacts)
-  CapsulePoint at;            ///< where on the capsule
-  DiskContact2D cap, node_a, node_b;  ///< the three terms, unweighted (forces on P)
-  double fp[2] = {0, 0}, fa[2] = {0, 0}, fb[2] = {0, 0};  ///< net forces on P, A, B
-  double tp = 0.0, ta = 0.0, tb = 0.0;                    ///< net torques
-  double energy = 0.0;        ///< w (E_cap - E_A - E_B)
+  bool touching;              ///< P overlaps the capsule (nothing below is set otherwise)
+  bool touch_a, touch_b;      ///< P overlaps the disks A, B (the pair style's contacts)
+  bool sliding;               ///< the capsule term slides (Coulomb limit)
+  double s;                   ///< parameter of the nearest axis point
+  double rc;                  ///< capsule radius there
+  double overlap;             ///< of P with the capsule
+  double xc[2];               ///< contact point (middle of the overlap)
+  double fcap[2];             ///< capsule term: force on P
+  double fna[2], fnb[2];      ///< node terms C(P, A), C(P, B): forces on P (the pair style's)
+  double fp[2], fa[2], fb[2]; ///< net forces on P, A, B
+  double tp, ta, tb;          ///< net torques
+  double energy;              ///< w (E_cap - E_A - E_B)
 };
 
 /// Evaluates w [C(P, capsule AB) - C(P, A) - C(P, B)].  `hist` has
-/// kSegmentHistory entries (ignored when the law has no tangential spring);
-/// when P does not touch the capsule it is zeroed.
+/// kSegmentHistory entries (null: a law without tangential spring); when P
+/// does not touch the capsule it is zeroed.
 bool segment_contact_2d(const GranularLaw &law, const Disk2D &p, const Disk2D &a, const Disk2D &b, double weight,
                         double dt, bool update_history, double *hist, SegmentContact2D &out);
+
+/// segment_contact_2d for the common case, fast: a purely elastic normal law
+/// (kt = gammat = gamman = 0, the paper's bag contacts: no history, no
+/// velocities) and a capsule of equal end radii r, from raw coordinates, with
+/// inv_l2 = 1 / |B - A|^2 (0 if A = B) computed once per bond.  The same
+/// arithmetic in the same order, so the results equal segment_contact_2d's
+/// (tested); the torques are zero.
+inline double segment_inv_l2(double ax, double ay, double bx, double by) {
+  const double dx = bx - ax, dy = by - ay, l2 = dx * dx + dy * dy;
+  return l2 > 0.0 ? 1.0 / l2 : 0.0;
+}
+
+inline bool segment_contact_elastic_2d(double kn, double w, double px, double py, double rp, double ax, double ay,
+                                       double bx, double by, double r, double inv_l2, SegmentContact2D &out) {
+  const double dx = bx - ax, dy = by - ay;
+  const double ux = px - ax, uy = py - ay;
+  double s = (ux * dx + uy * dy) * inv_l2;
+  double cx, cy;
+  int end;
+  if (s <= 0.0) {
+    s = 0.0, end = 0, cx = ax, cy = ay;
+  } else if (s >= 1.0) {
+    s = 1.0, end = 1, cx = bx, cy = by;
+  } else {
+    end = -1, cx = ax + s * dx, cy = ay + s * dy;
+  }
+  (void)end;
+  const double ex = px - cx, ey = py - cy;
+  const double rsq = ex * ex + ey * ey;
+  const double radsum = rp + r;
+  out.touching = false;
+  if (!(rsq < radsum * radsum)) return false;  // the pair style's test
+  const double dist = std::sqrt(rsq);
+  const double rinv = 1.0 / dist;
+  const double enx = ex * rinv, eny = ey * rinv;
+  const double delta = radsum - dist;
+  const double fn = kn * delta - 0.0;
+  const double cfx = fn * enx, cfy = fn * eny;
+  double nax = 0.0, nay = 0.0, nbx = 0.0, nby = 0.0, ea = 0.0, eb = 0.0;
+  {
+    const double qx = px - ax, qy = py - ay, q2 = qx * qx + qy * qy;
+    out.touch_a = q2 < radsum * radsum;
+    if (out.touch_a) {
+      const double qr = std::sqrt(q2), qinv = 1.0 / qr, d = radsum - qr, f = kn * d - 0.0;
+      nax = f * (qx * qinv), nay = f * (qy * qinv), ea = 0.5 * kn * d * d;
+    }
+  }
+  {
+    const double qx = px - bx, qy = py - by, q2 = qx * qx + qy * qy;
+    out.touch_b = q2 < radsum * radsum;
+    if (out.touch_b) {
+      const double qr = std::sqrt(q2), qinv = 1.0 / qr, d = radsum - qr, f = kn * d - 0.0;
+      nbx = f * (qx * qinv), nby = f * (qy * qinv), eb = 0.5 * kn * d * d;
+    }
+  }
+  const double s1 = 1.0 - s, cri = rp - 0.5 * delta;
+  out.touching = true;
+  out.sliding = false;
+  out.s = s;
+  out.rc = r;
+  out.overlap = delta;
+  out.xc[0] = px - cri * enx;
+  out.xc[1] = py - cri * eny;
+  out.fcap[0] = cfx, out.fcap[1] = cfy;
+  out.fna[0] = nax, out.fna[1] = nay;
+  out.fnb[0] = nbx, out.fnb[1] = nby;
+  out.fp[0] = w * (cfx - nax - nbx);
+  out.fp[1] = w * (cfy - nay - nby);
+  out.fa[0] = w * (nax - s1 * cfx);
+  out.fa[1] = w * (nay - s1 * cfy);
+  out.fb[0] = w * (nbx - s * cfx);
+  out.fb[1] = w * (nby - s * cfy);
+  out.tp = out.ta = out.tb = 0.0;
+  out.energy = w * (0.5 * kn * delta * delta - ea - eb);
+  return true;
+}
 
 /// Critical time step: adds one capsule contact to the rows of body `which`
 /// (0: the particle P, 1: A, 2: B).  `k` (and `c`, the dashpots, or null) are

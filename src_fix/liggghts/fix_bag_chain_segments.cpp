@@ -24,7 +24,8 @@
    from identical data (positions, velocities and spins of owned and ghost
    atoms are copies) and applies the forces only to its owned atoms; no force is
    sent back (granular decks run with newton off).  The pairs are computed in
-   the order of (ID of P, segment), so each atom receives its terms in the same
+   the order of (segment, ID of P), the terms of a segment's two bag particles
+   summed over its pairs first, so each atom receives its terms in the same
    order on every rank.  Each rank owning one of them must see the other two:
    at every build the fix checks that the ghost cutoff covers the farthest
    configuration of every segment (a particle of the largest touching radius at
@@ -146,6 +147,7 @@ void FixBagChainSegments::parse_law(int iarg, int narg, char **arg) {
   const int ntypes = atom->ntypes;
   law_.assign(ntypes + 1, core::GranularLaw());
   touches_.assign(ntypes + 1, 0);
+  elastic_.assign(ntypes + 1, 0);
   std::vector<int> given(ntypes + 1, 0);
   int current = 0;
   while (iarg < narg) {
@@ -184,6 +186,7 @@ void FixBagChainSegments::parse_law(int iarg, int narg, char **arg) {
     any = true;
     if (!(given[t] & 1)) fail("type " + std::to_string(t) + " needs 'kn'");
     if (law_[t].has_history()) history_ = true;
+    elastic_[t] = !(law_[t].kt > 0.0) && !(law_[t].gammat > 0.0) && !(law_[t].gamman > 0.0);
   }
   if (!any) fail("needs at least one 'type T kn value'");
 }
@@ -411,6 +414,7 @@ void FixBagChainSegments::rebuild() {
       w.own[0] = own_p, w.own[1] = own_a, w.own[2] = own_b;
       w.slot[0] = w.slot[1] = w.slot[2] = -1;
       w.touching = false;
+      w.fast = elastic_[type[i]] && radius[a] == radius[b];
       work_.push_back(w);
     });
   }
@@ -423,7 +427,7 @@ void FixBagChainSegments::rebuild() {
          "raise the cutoff with 'communicate single cutoff " + fmt(1.05 * need) + " vel yes'");
   }
   std::sort(work_.begin(), work_.end(), [](const Work &l, const Work &r) {
-    return l.tag_p != r.tag_p ? l.tag_p < r.tag_p : l.seg < r.seg;
+    return l.seg != r.seg ? l.seg < r.seg : l.tag_p < r.tag_p;
   });
   res_.resize(work_.size());
 
@@ -496,62 +500,107 @@ void FixBagChainSegments::release(Work &w) {
   }
 }
 
+// The pairs are sorted by (bond, ID of P), so the pairs of one bond are
+// consecutive: its two bag particles are read once and their forces summed
+// over the group, then added (the same order on every rank).
 void FixBagChainSegments::compute(bool setup) {
   stats_valid_ = false;
-  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  if (work_.empty()) return;
+  // per-atom arrays are contiguous blocks (Memory::create and grow): flat indexing
+  const double *x = atom->x[0], *v = atom->v[0], *omega = atom->omega[0];
+  double *f = atom->f[0], *torque = atom->torque[0];
+  const int last = atom->nlocal + atom->nghost - 1;
+  if (last > 0 && (atom->x[last] != x + 3 * last || atom->v[last] != v + 3 * last ||
+                   atom->omega[last] != omega + 3 * last || atom->f[last] != f + 3 * last ||
+                   atom->torque[last] != torque + 3 * last))
+    error->one(FLERR, "Fix bag/chain/segments: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *type = atom->type;
   const double dt = update->dt;
   const bool update_history = !setup;
-  for (size_t n = 0; n < work_.size(); ++n) {
-    Work &w = work_[n];
-    const int p = w.p, a = w.a, b = w.b;
-    // quick test against the capsule of the larger radius
-    const double ax = x[a][0], ay = x[a][1], dx = x[b][0] - ax, dy = x[b][1] - ay;
-    const double ux = x[p][0] - ax, uy = x[p][1] - ay;
-    double s = (ux * dx + uy * dy) / (dx * dx + dy * dy);
-    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    const double ex = ux - s * dx, ey = uy - s * dy, reach = radius[p] + std::max(radius[a], radius[b]);
-    if (ex * ex + ey * ey >= reach * reach) {
-      if (w.touching && history_) release(w);
-      w.touching = false;
-      continue;
-    }
-    auto disk = [&](int i) {
-      core::Disk2D d;
-      d.x = x[i][0], d.y = x[i][1], d.vx = v[i][0], d.vy = v[i][1], d.w = omega[i][2];
-      d.r = radius[i], d.m = rmass[i];
-      return d;
-    };
-    double *h = history_ ? history(w) : nullptr;
-    core::SegmentContact2D c;
-    if (!core::segment_contact_2d(law_[type[p]], disk(p), disk(a), disk(b), w.w, dt, update_history, h, c)) {
-      if (history_) release(w);
-      w.touching = false;
-      continue;
-    }
-    w.touching = true;
-    if (history_) {  // the other owned holders' copies
-      const int idx[3] = {p, a, b};
-      for (int m = 0; m < 3; ++m) {
-        if (!w.own[m]) continue;
-        double *r = rec_[idx[m]] + w.slot[m] * kRec + 2;
-        if (r != h) std::copy(h, h + core::kSegmentHistory, r);
+  auto disk = [&](int i) {
+    core::Disk2D d;
+    d.x = x[3 * i], d.y = x[3 * i + 1], d.vx = v[3 * i], d.vy = v[3 * i + 1], d.w = omega[3 * i + 2];
+    d.r = radius[i], d.m = rmass[i];
+    return d;
+  };
+  const size_t nw = work_.size();
+  size_t n = 0;
+  while (n < nw) {
+    const int seg = work_[n].seg, a = work_[n].a, b = work_[n].b;
+    const bool own_a = work_[n].own[1], own_b = work_[n].own[2];
+    const double ax = x[3 * a], ay = x[3 * a + 1], bx = x[3 * b], by = x[3 * b + 1];
+    const double dx = bx - ax, dy = by - ay, l2 = dx * dx + dy * dy;
+    const double ra = radius[a], rb = radius[b], rs = std::max(ra, rb);
+    const double inv_l2 = core::segment_inv_l2(ax, ay, bx, by);
+    double fa[3] = {0.0, 0.0, 0.0}, fb[3] = {0.0, 0.0, 0.0};  // x, y, torque
+    for (; n < nw && work_[n].seg == seg; ++n) {
+      Work &w = work_[n];
+      const int p = w.p;
+      const double px = x[3 * p], py = x[3 * p + 1];
+      const core::GranularLaw &law = law_[type[p]];
+      if (w.fast) {  // the paper's contacts: the fast kernel, nothing stored (result() recomputes)
+        core::SegmentContact2D c;
+        if (!core::segment_contact_elastic_2d(law.kn, w.w, px, py, radius[p], ax, ay, bx, by, ra, inv_l2, c)) continue;
+        if (w.own[0]) f[3 * p] += c.fp[0], f[3 * p + 1] += c.fp[1];
+        fa[0] += c.fa[0], fa[1] += c.fa[1];
+        fb[0] += c.fb[0], fb[1] += c.fb[1];
+        continue;
       }
+      core::SegmentContact2D &c = res_[n];
+      {
+        // quick test against the capsule of the larger radius, without a division:
+        // |u|^2 l^2 - (u.d)^2 is the squared distance to the axis line times l^2
+        const double ux = px - ax, uy = py - ay;
+        const double reach = radius[p] + rs, r2 = reach * reach;
+        const double dot = ux * dx + uy * dy, u2 = ux * ux + uy * uy;
+        const bool near = dot <= 0.0 ? u2 < r2
+                          : dot >= l2 ? (ux - dx) * (ux - dx) + (uy - dy) * (uy - dy) < r2
+                                      : u2 * l2 - dot * dot < r2 * l2;
+        if (!near) {
+          if (w.touching && history_) release(w);
+          w.touching = false;
+          continue;
+        }
+        const bool records = law.has_history();
+        double *h = records ? history(w) : nullptr;
+        w.touching = core::segment_contact_2d(law, disk(p), disk(a), disk(b), w.w, dt, update_history, h, c);
+        if (records && !w.touching) release(w);
+        if (records && w.touching) {  // the other owned holders' copies
+          const int idx[3] = {p, a, b};
+          for (int m = 0; m < 3; ++m) {
+            if (!w.own[m]) continue;
+            double *r = rec_[idx[m]] + w.slot[m] * kRec + 2;
+            if (r != h) std::copy(h, h + core::kSegmentHistory, r);
+          }
+        }
+      }
+      if (!w.touching) continue;
+      if (w.own[0]) f[3 * p] += c.fp[0], f[3 * p + 1] += c.fp[1], torque[3 * p + 2] += c.tp;
+      fa[0] += c.fa[0], fa[1] += c.fa[1], fa[2] += c.ta;
+      fb[0] += c.fb[0], fb[1] += c.fb[1], fb[2] += c.tb;
     }
-    if (w.own[0]) f[p][0] += c.fp[0], f[p][1] += c.fp[1], torque[p][2] += c.tp;
-    if (w.own[1]) f[a][0] += c.fa[0], f[a][1] += c.fa[1], torque[a][2] += c.ta;
-    if (w.own[2]) f[b][0] += c.fb[0], f[b][1] += c.fb[1], torque[b][2] += c.tb;
-    Result &r = res_[n];
-    r.fp[0] = c.fp[0], r.fp[1] = c.fp[1], r.fa[0] = c.fa[0], r.fa[1] = c.fa[1], r.fb[0] = c.fb[0], r.fb[1] = c.fb[1];
-    r.na[0] = c.touch_a ? c.node_a.fx : 0.0, r.na[1] = c.touch_a ? c.node_a.fy : 0.0;
-    r.nb[0] = c.touch_b ? c.node_b.fx : 0.0, r.nb[1] = c.touch_b ? c.node_b.fy : 0.0;
-    r.xc[0] = c.cap.xc, r.xc[1] = c.cap.yc;
-    r.overlap = c.cap.delta;
-    r.energy = c.energy;
-    r.s = c.at.s;
-    r.rc = c.at.rc;
+    if (own_a) f[3 * a] += fa[0], f[3 * a + 1] += fa[1], torque[3 * a + 2] += fa[2];
+    if (own_b) f[3 * b] += fb[0], f[3 * b + 1] += fb[1], torque[3 * b + 2] += fb[2];
   }
+}
+
+// The last force computation's result of pair n, if it touched: stored for the
+// general law; recomputed for the fast kernel's pairs (elastic: a function of the
+// positions, which have not moved since the forces were computed when outputs
+// and other styles ask).
+bool FixBagChainSegments::result(size_t n, core::SegmentContact2D &c) const {
+  const Work &w = work_[n];
+  if (!w.fast) {
+    if (!w.touching) return false;
+    c = res_[n];
+    return true;
+  }
+  const double *x = atom->x[0], *radius = atom->radius;
+  const int a = w.a, b = w.b, p = w.p;
+  return core::segment_contact_elastic_2d(law_[atom->type[p]].kn, w.w, x[3 * p], x[3 * p + 1], radius[p], x[3 * a],
+                                          x[3 * a + 1], x[3 * b], x[3 * b + 1], radius[a],
+                                          core::segment_inv_l2(x[3 * a], x[3 * a + 1], x[3 * b], x[3 * b + 1]), c);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -562,10 +611,10 @@ void FixBagChainSegments::ensure_stats() {
   std::vector<double> sums(2 + 1 + kPerChain * nchains_, 0.0), all(sums.size(), 0.0);
   double omax = 0.0, omax_all = 0.0;
   const int maxtag = static_cast<int>(own_chain_.size()) - 1;
+  core::SegmentContact2D r;
   for (size_t n = 0; n < work_.size(); ++n) {
     const Work &w = work_[n];
-    if (!w.touching || !w.own[0]) continue;
-    const Result &r = res_[n];
+    if (!w.own[0] || !result(n, r)) continue;
     const Segment &s = segs_[w.seg];
     const bool chain_p = w.tag_p <= maxtag && in_chain_[w.tag_p];
     sums[0] += 1.0;
@@ -575,13 +624,13 @@ void FixBagChainSegments::ensure_stats() {
     // the pair style's contacts of P with A and B, each shared by the segments meeting there
     const double ka = w.w / std::max(1, nseg_at_[s.tag_a]), kb = w.w / std::max(1, nseg_at_[s.tag_b]);
     double *on_seg = &sums[3 + kPerChain * s.chain + (chain_p ? 2 : 0)];
-    on_seg[0] += r.fa[0] + r.fb[0] - ka * r.na[0] - kb * r.nb[0];
-    on_seg[1] += r.fa[1] + r.fb[1] - ka * r.na[1] - kb * r.nb[1];
+    on_seg[0] += r.fa[0] + r.fb[0] - ka * r.fna[0] - kb * r.fnb[0];
+    on_seg[1] += r.fa[1] + r.fb[1] - ka * r.fna[1] - kb * r.fnb[1];
     const int cp = w.tag_p <= maxtag ? own_chain_[w.tag_p] : -1;
     if (cp >= 0) {  // P is a particle of another chain of this fix: the force on its chain
       double *on_p = &sums[3 + kPerChain * cp + 2];
-      on_p[0] += r.fp[0] + ka * r.na[0] + kb * r.nb[0];
-      on_p[1] += r.fp[1] + ka * r.na[1] + kb * r.nb[1];
+      on_p[0] += r.fp[0] + ka * r.fna[0] + kb * r.fnb[0];
+      on_p[1] += r.fp[1] + ka * r.fna[1] + kb * r.fnb[1];
     }
   }
   MPI_Allreduce(sums.data(), all.data(), static_cast<int>(sums.size()), MPI_DOUBLE, MPI_SUM, world);
@@ -601,10 +650,10 @@ double FixBagChainSegments::compute_vector(int n) {
 
 void FixBagChainSegments::for_each_interaction(const std::function<void(const soilbag::Interaction &)> &visit) {
   double **x = atom->x;
+  core::SegmentContact2D r;
   for (size_t n = 0; n < work_.size(); ++n) {
     const Work &w = work_[n];
-    if (!w.touching || !w.own[0]) continue;
-    const Result &r = res_[n];
+    if (!w.own[0] || !result(n, r)) continue;
     for (int m = 1; m <= 2; ++m) {
       soilbag::Interaction it;
       it.kind = soilbag::InteractionKind::kPairContact;
@@ -728,6 +777,6 @@ void FixBagChainSegments::restart(char *buf) {
 
 double FixBagChainSegments::memory_usage() {
   return static_cast<double>(rec_nmax_) * kPerAtom * sizeof(double) +
-         static_cast<double>(work_.capacity()) * (sizeof(Work) + sizeof(Result)) +
+         static_cast<double>(work_.capacity()) * (sizeof(Work) + sizeof(core::SegmentContact2D)) +
          static_cast<double>(grid_xy_.capacity()) * sizeof(double);
 }

@@ -85,12 +85,8 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
     int tag_p;
     int slot[3];     // history record of P, A, B (owned and holding one), -1 none
     bool own[3];
-    bool touching;
-  };
-  // results of the last force computation (touching pairs only are current)
-  struct Result {
-    double fp[2], fa[2], fb[2], na[2], nb[2];  // net forces; node replicas' forces on P
-    double xc[2], overlap, energy, s, rc;
+    bool touching;   // at the last force computation (general law; the fast kernel's pairs recompute)
+    bool fast;       // the elastic kernel applies (elastic law of P's type, equal end radii)
   };
   static constexpr int kRec = 2 + soilbag::core::kSegmentHistory;  // tag of P, segment + 1, history
   static constexpr int kMaxRec = 16;
@@ -100,6 +96,7 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
   std::string owner_id_;
   std::vector<soilbag::core::GranularLaw> law_;  // by atom type
   std::vector<char> touches_;                    // by atom type
+  std::vector<char> elastic_;                    // by atom type: kt = gammat = gamman = 0 (the fast kernel)
   bool history_;                                 // some law has a tangential spring
 
   std::vector<Segment> segs_;
@@ -113,7 +110,7 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
   bool valid_;                      // work_ matches the atoms' current local indices
 
   std::vector<Work> work_;
-  std::vector<Result> res_;
+  std::vector<soilbag::core::SegmentContact2D> res_;  // last results of the general law's touching pairs
   soilbag::core::PointGrid grid_;
   std::vector<double> grid_xy_;
   std::vector<int> grid_atom_;
@@ -130,6 +127,7 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
   void build_topology();
   void rebuild();
   void compute(bool setup);
+  bool result(size_t n, soilbag::core::SegmentContact2D &c) const;
   double *find_record(int i, int tag_p, int seg) const;
   double *history(Work &w);
   void release(Work &w);

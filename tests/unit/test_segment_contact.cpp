@@ -149,7 +149,7 @@ TEST(SegmentContact, LeverRuleOverlapAndBalanceAtParameterT) {
     SegmentContact2D c;
     ASSERT_TRUE(segment_contact_2d(law, p, a, b, 1.0, 0.0, false, nullptr, c));
     EXPECT_FALSE(c.touch_a || c.touch_b);
-    EXPECT_NEAR(c.at.s, t, 1e-14);
+    EXPECT_NEAR(c.s, t, 1e-14);
     EXPECT_NEAR(c.fp[1], law.kn * delta, 1e-9);  // overlap = F / k
     EXPECT_NEAR(c.fa[1], -(1 - t) * c.fp[1], 1e-12);
     EXPECT_NEAR(c.fb[1], -t * c.fp[1], 1e-12);
@@ -173,8 +173,8 @@ TEST(SegmentContact, MomentumAndAngularMomentumBalanceWithFriction) {
     SegmentContact2D c;
     if (!segment_contact_2d(law, p, a, b, trial % 3 ? 1.0 : 0.5, 1e-6, true, hist, c)) continue;
     ++touched;
-    const double f = std::hypot(c.cap.fx, c.cap.fy) + std::hypot(c.node_a.fx, c.node_a.fy) +
-                     std::hypot(c.node_b.fx, c.node_b.fy);
+    const double f = std::hypot(c.fcap[0], c.fcap[1]) + std::hypot(c.fna[0], c.fna[1]) +
+                     std::hypot(c.fnb[0], c.fnb[1]);
     EXPECT_NEAR(c.fp[0] + c.fa[0] + c.fb[0], 0.0, 1e-14 * f);
     EXPECT_NEAR(c.fp[1] + c.fa[1] + c.fb[1], 0.0, 1e-14 * f);
     // sum of x cross F + torque over the three bodies
@@ -313,6 +313,42 @@ TEST(SegmentContact, FrictionIsMuTimesTheNormalForceWhenSlidingAlongAStraightCha
       EXPECT_NEAR(fx, -law.mu * fy, 1e-9 * law.kn * delta) << step;
     }
   }
+}
+
+TEST(SegmentContact, ElasticKernelEqualsTheGeneralOne) {
+  // the fast kernel of the paper's contacts against segment_contact_2d: same results
+  GranularLaw law;
+  law.kn = 9.9e6;
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int touching = 0, nodes = 0, ends = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const Disk2D a = disk(0.001 * u(rng), 0.001 * u(rng), kRb, kMb, u(rng), u(rng), u(rng));
+    const Disk2D b = disk(0.0065 + 0.002 * u(rng), 0.002 * u(rng), kRb, kMb, u(rng), u(rng), u(rng));
+    const Disk2D p = disk(0.0035 + 0.008 * u(rng), 0.0055 + 0.0015 * u(rng), 0.002 + 0.001 * u(rng), 0.02, u(rng));
+    const double w = trial % 2 ? 1.0 : 0.5;
+    SegmentContact2D g, e;
+    const bool tg = segment_contact_2d(law, p, a, b, w, 1e-6, true, nullptr, g);
+    const bool te = segment_contact_elastic_2d(law.kn, w, p.x, p.y, p.r, a.x, a.y, b.x, b.y, kRb,
+                                               segment_inv_l2(a.x, a.y, b.x, b.y), e);
+    ASSERT_EQ(tg, te) << trial;
+    if (!tg) continue;
+    ++touching;
+    nodes += g.touch_a || g.touch_b;
+    ends += g.s == 0.0 || g.s == 1.0;
+    EXPECT_EQ(g.touch_a, e.touch_a);
+    EXPECT_EQ(g.touch_b, e.touch_b);
+    const double *gv[] = {g.fp, g.fa, g.fb, g.fcap, g.fna, g.fnb, g.xc}, *ev[] = {e.fp, e.fa, e.fb, e.fcap, e.fna, e.fnb, e.xc};
+    for (int k = 0; k < 7; ++k)
+      for (int d = 0; d < 2; ++d) EXPECT_DOUBLE_EQ(gv[k][d], ev[k][d]) << trial << " " << k;
+    EXPECT_DOUBLE_EQ(g.energy, e.energy);
+    EXPECT_DOUBLE_EQ(g.overlap, e.overlap);
+    EXPECT_DOUBLE_EQ(g.s, e.s);
+    EXPECT_EQ(e.tp, 0.0);
+  }
+  EXPECT_GT(touching, 500);
+  EXPECT_GT(nodes, 100);
+  EXPECT_GT(ends, 20);
 }
 
 TEST(SegmentContact, WeightScalesEveryTerm) {
