@@ -328,17 +328,17 @@ def test_restart_continues_the_sliding_contact_exactly(tmp_path):
     """3000 steps, restart, 3000 steps equals 6000 uninterrupted ones (a disk
     rolling over node 6 with sticking friction: the histories of the capsules and
     of the node terms carry the tangential force).  The first half runs at 2
-    ranks, and the disk crosses the ranks' boundary at x = 0 in it (its records
-    migrate); read at 1 and 2 ranks.  Redefined under another fix ID the history
+    ranks, and the disk crosses the ranks' boundary at x = 0 in it (the lists are
+    rebuilt every 100 steps, so its records migrate); read at 1 and 2 ranks.  Redefined under another fix ID the history
     is not read, and the run differs."""
-    v = slide_vars(fx=2.0, gn=0, dump=0, every=1000)
+    v = slide_vars(fx=2.0, gn=0, dump=0, every=1000, rebuild=100)
     for d in ("full", "half", "c1", "c2", "other"):
         (tmp_path / d).mkdir()
         slide_scene(tmp_path / d, x0=-1e-4)
     run("bag_chain_segments_disk.in", tmp_path / "full", np=1, **{**v, "steps": 6000})
     run("bag_chain_segments_disk.in", tmp_path / "half", np=2, **{**v, "steps": 3000, "write_restart": 1})
     (_, full), = frames(tmp_path / "full", "final.dump")
-    law = dict(nbag=11, kt=9.9e5, mu=SLIDE_MU, gn=0, fx=2.0, fy=-SLIDE_N, steps=3000)
+    law = dict(nbag=11, kt=9.9e5, mu=SLIDE_MU, gn=0, fx=2.0, fy=-SLIDE_N, steps=3000, rebuild=100)
     for d, np_, fixid in (("c1", 1, "bag"), ("c2", 2, "bag"), ("other", 1, "other")):
         (tmp_path / d / "disk.restart").symlink_to(tmp_path / "half" / "disk.restart")
         assert_split(tmp_path / "half", 2)
