@@ -198,6 +198,11 @@ void FixBagChainSegments::init() {
   if (domain->dimension != 2) fail("is for 2D (dimension 2)");
   if (domain->xperiodic || domain->yperiodic) fail("does not support periodic boundaries in x or y");
   check_pair_law();
+  for (int k = 0; k < modify->nfix; ++k)
+    if (!std::strcmp(modify->fix[k]->style, "energy/balance"))
+      fail(std::string("fix energy/balance ") + modify->fix[k]->id +
+           " does not count the segment contacts' energy or dissipation, so its balance would be wrong; use one of "
+           "them (the segment terms' elastic energy is f_" + id + "[4])");
   build_topology();
 
   // the ghost cutoff the contacts need (extend_cut_ghost, called by the engine after init)

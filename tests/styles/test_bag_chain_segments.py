@@ -411,6 +411,9 @@ def test_error_messages(tmp_path, args, message):
      "or y"),
     ({"extra": "fix x bag bag/chain/segments bag type 2 kn 9.9e6"}, "ERROR: Fix bag/chain/segments is created by fix "
      "bag/chain's keyword 'segments'; do not define it directly"),
+    ({"extra": "fix eb all energy/balance"}, P + "fix energy/balance eb does not count the segment contacts' energy or "
+     "dissipation, so its balance would be wrong; use one of them (the segment terms' elastic energy is "
+     "f_bag_segments[4])"),
 ])
 def test_setup_errors(tmp_path, variables, message):
     res = run("bag_chain_segments_errors.in", tmp_path, check=False, timeout=60, **variables)
