@@ -160,7 +160,7 @@ def load_note() -> str:
 
 
 def paper_scene(folder: Path, build: str, np: int = 1) -> Path:
-    """The paper's prepared sample (soilbag.geometry defaults, seed 1, then
+    """The paper's prepared sample (soilbag generate defaults, seed 1, then
     decks/sample_prep at `np` ranks), made once in `folder` and reused; the
     folder holding soil_packed.restart and bag.chains."""
     import os
@@ -170,7 +170,7 @@ def paper_scene(folder: Path, build: str, np: int = 1) -> Path:
     if (folder / "soil_packed.restart").exists() and (folder / "bag.chains").exists():
         return folder
     folder.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), "--seed", "1"],
+    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), "--seed", "1"],
                    check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")})
     run_deck(ROOT / "decks" / "sample_prep" / "in.sample_prep", folder, np=np, build=build, timeout=3600,
              variables={"libdir": ROOT / "decks" / "lib", "out": folder})

@@ -1,5 +1,5 @@
 """The shipped biaxial test (decks/biaxial, default variables: sigma3 = 20 kPa,
-800 disks of soilbag.geometry --rectangle seed 1), one rank: the share of the
+800 disks of soilbag generate --rectangle seed 1), one rank: the share of the
 loop time of each package style and of the engine's parts (modify_timing on)
 and the cost per particle-step, for the deck's phases (growth, consolidation,
 shear).
@@ -31,7 +31,7 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
     inputs = out / "input"
     inputs.mkdir(parents=True, exist_ok=True)
     if not (inputs / "biaxial.data").exists():
-        subprocess.run([sys.executable, "-m", "soilbag.geometry", "--rectangle", "--out", str(inputs / "biaxial.data"),
+        subprocess.run([sys.executable, "-m", "soilbag", "generate", "--rectangle", "--out", str(inputs / "biaxial.data"),
                         "--seed", "1"], check=True, capture_output=True,
                        env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")})
     builds = {"this build": build, **({"baseline": baseline} if baseline else {})}

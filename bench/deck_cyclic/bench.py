@@ -1,5 +1,5 @@
 """The shipped cyclic deck (decks/soilbag_cyclic, default variables, the
-paper's prepared sample of soilbag.geometry seed 1 + decks/sample_prep), one
+paper's prepared sample of soilbag generate seed 1 + decks/sample_prep), one
 rank: the share of the loop time of each package style and of the engine's
 parts (modify_timing on), and the cost per particle-step.
 

@@ -1,5 +1,5 @@
 """The shipped sample preparation (decks/sample_prep, default variables, the
-paper's bag of soilbag.geometry seed 1), one rank: the share of the loop time
+paper's bag of soilbag generate seed 1), one rank: the share of the loop time
 of each package style and of the engine's parts (modify_timing on), and the
 cost per particle-step, for each phase of the deck.
 
@@ -35,7 +35,7 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
     inputs = out / "input"
     inputs.mkdir(parents=True, exist_ok=True)
     if not (inputs / "bag.data").exists():
-        subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(inputs / "bag.data"), "--seed", "1"],
+        subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(inputs / "bag.data"), "--seed", "1"],
                        check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")})
     builds = {"this build": build, **({"baseline": baseline} if baseline else {})}
     load = [load_note()]

@@ -12,6 +12,7 @@ const char *record_style_name(int style) {
     case static_cast<int>(RecordStyle::kWallServo): return "wall/servo";
     case static_cast<int>(RecordStyle::kBagChain): return "bag/chain";
     case static_cast<int>(RecordStyle::kEnergyBalance): return "energy/balance";
+    case static_cast<int>(RecordStyle::kBagChainSegments): return "bag/chain/segments";
     default: return "?";
   }
 }

@@ -23,7 +23,7 @@
 namespace soilbag {
 namespace core {
 
-enum class RecordStyle { kDampingCundall = 1, kWallServo = 2, kBagChain = 3, kEnergyBalance = 4 };
+enum class RecordStyle { kDampingCundall = 1, kWallServo = 2, kBagChain = 3, kEnergyBalance = 4, kBagChainSegments = 5 };
 
 constexpr double kRecordMagic = 1936681324.0;  // 's' 'o' 'i' 'l' as a 32-bit integer
 constexpr int kRecordHeader = 5;               // doubles before the payload

@@ -18,6 +18,7 @@
 
 #include <mpi.h>
 
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -32,6 +33,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_bag_chain_segments.h"
 #include "group.h"
 #include "memory.h"
 #include "modify.h"
@@ -76,7 +78,7 @@ enum Entry {
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
       leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false), leak_fp_(nullptr),
-      three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
+      three_d_(domain->dimension == 3), creating_segments_(false), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
       dt_limit_(kInf), local_rows_max_(0) {
   const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
@@ -175,9 +177,22 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       else if (!std::strcmp(v, "error")) leak_error_ = true;
       else fail(std::string("keyword 'leak_action' needs 'warn' or 'error', got '") + v + "'");
       iarg += 2;
+    } else if (!std::strcmp(key, "segments")) {
+      // the law is parsed and checked by fix bag/chain/segments (created in post_create)
+      const int n = FixBagChainSegments::count_args(iarg + 1, narg, arg);
+      if (n == 0) fail("keyword 'segments' needs 'type T kn value [kt value] [mu value] [gamman value] [gammat value]'");
+      segment_args_.assign(arg + iarg + 1, arg + iarg + 1 + n);
+      iarg += 1 + n;
     } else {
       fail(std::string("unknown keyword '") + key + "'");
     }
+  }
+  if (!segment_args_.empty()) {
+    if (three_d_) fail("keyword 'segments' is for 2D (dimension 2)");
+    if (law_.breakable())
+      fail("keyword 'segments' needs unbreakable bonds (a broken bond's segment would stay): drop 'strength'");
+    if (periodic_)
+      fail("keyword 'segments' does not support periodic boundaries in x or y (use 'boundary f f p' or 'f f f')");
   }
   if (leak_every_ > 0 && leak_group_.empty() && !(leak_stretch_ > 0.0))
     fail("keyword 'leak N none' checks the bonds only and needs 'leak_stretch' (the strain limit)");
@@ -238,19 +253,39 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     r0_[b] = given > 0.0 ? given : r;
     lengths[b] = r;
     if (!(r > 0.0)) fail(bond_name(b) + ": the two atoms are at the same position");
-    // consecutive IDs that are not neighbours: a numbering that changed since the IDs were chosen
+    const double sign = bonds_[b].lo_first ? 1.0 : -1.0;  // direction from lo to hi
+    for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
+  }
+
+  // consecutive IDs that are not neighbours: a numbering that changed since the
+  // IDs were chosen.  A bond is suspect when it is longer than kNeighbourFactor
+  // times the largest of its atoms' contact distance, the chain's reference length
+  // and the chain's median bond length (a chain of widely spaced particles, as a
+  // coarse bag with segment contacts, is not renumbered).
+  std::vector<double> median(chains_.size(), 0.0);
+  for (size_t c = 0; c < chains_.size(); ++c) {
+    std::vector<double> l(lengths.begin() + chains_[c].first_bond,
+                          lengths.begin() + chains_[c].first_bond + chains_[c].nbonds);
+    if (l.empty()) continue;
+    std::nth_element(l.begin(), l.begin() + l.size() / 2, l.end());
+    median[c] = l[l.size() / 2];
+  }
+  for (size_t b = 0; b < bonds_.size(); ++b) {
+    const double r = lengths[b];
+    const double given = chains_[bonds_[b].chain].length;
     const double contact = g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3];
-    const double limit = kNeighbourFactor * std::max(contact, given);
+    const double typical = std::max(median[bonds_[b].chain], given);
+    const double limit = kNeighbourFactor * std::max(contact, typical);
     if (contact > 0.0 && !(r <= limit))  // (radius 0 is init()'s error)
       fail("chain " + std::to_string(bonds_[b].chain + 1) + ": atoms " + std::to_string(atoms_[bonds_[b].pa]) +
            " and " + std::to_string(atoms_[bonds_[b].pb]) + ", consecutive in the chain, are " + fmt(r) +
            " m apart, more than " + fmt(kNeighbourFactor) + " times " +
-           (given > contact ? "the chain's reference length " : "their contact distance r_a + r_b = ") +
-           fmt(std::max(contact, given)) + " m, so they are not neighbours: were atoms renumbered "
+           (typical > contact ? (given >= median[bonds_[b].chain] ? "the chain's reference length "
+                                                                  : "the chain's median bond length ")
+                              : "their contact distance r_a + r_b = ") +
+           fmt(std::max(contact, typical)) + " m, so they are not neighbours: were atoms renumbered "
            "(delete_atoms ... compress yes) or deleted after the chain's IDs were chosen? Give the chain the "
            "current IDs of its particles, in order");
-    const double sign = bonds_[b].lo_first ? 1.0 : -1.0;  // direction from lo to hi
-    for (int k = 0; k < 3; ++k) dirs[3 * b + k] = sign * d[k] / r;
   }
 
   // state slots, initialised on the owners of both atoms of each bond
@@ -310,6 +345,31 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     size_local_rows = 0;
     local_freq = local_every_;
   }
+}
+
+// The segment contacts live in their own fix (its own callbacks and restart
+// record), created here, after this fix is in the list, with the ID <ID>_segments.
+void FixBagChain::post_create() {
+  check_restart_ids();
+  create_segments();
+}
+
+void FixBagChain::create_segments() {
+  if (segment_args_.empty()) return;
+  const std::string sid = std::string(id) + "_segments";
+  std::vector<std::string> words = {sid, group->names[igroup], "bag/chain/segments", id};
+  words.insert(words.end(), segment_args_.begin(), segment_args_.end());
+  std::vector<char *> argv;
+  for (std::string &w : words) argv.push_back(&w[0]);
+  creating_segments_ = true;
+  modify->add_fix(static_cast<int>(argv.size()), argv.data());
+  creating_segments_ = false;
+}
+
+void FixBagChain::pre_delete(bool) {
+  if (segment_args_.empty()) return;
+  const std::string sid = std::string(id) + "_segments";
+  if (modify->find_fix(sid.c_str()) >= 0) modify->delete_fix(sid.c_str());
 }
 
 FixBagChain::~FixBagChain() {
@@ -580,9 +640,11 @@ void FixBagChain::init_leak_check() {
   }
   const std::vector<double> g = gather_atoms();
   leak_length_.resize(bonds_.size());
+  // with the segment contacts a stretched bond opens no gap: the gap rule does not apply
   for (size_t b = 0; b < bonds_.size(); ++b)
-    leak_length_[b] = leak_stretch_ > 0.0 ? r0_[b] * (1.0 + leak_stretch_)
-                                          : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
+    leak_length_[b] = leak_stretch_ > 0.0        ? r0_[b] * (1.0 + leak_stretch_)
+                      : !segment_args_.empty() ? kInf
+                                               : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
 }
 
 void FixBagChain::end_of_step() { check_leaks(); }
@@ -1343,7 +1405,7 @@ void FixBagChain::restart(char *buf) {
 // The restart file held bag state under other IDs only: continuing with
 // another ID would restart the bonds unloaded, at the current distances, with
 // no record of broken bonds (the silent reset).  An error.
-void FixBagChain::post_create() {
+void FixBagChain::check_restart_ids() {
   if (recent_restart) return;
   const std::string other = soilbag::restart_style_under_id(lmp, this);
   if (!other.empty() && comm->me == 0) {

@@ -36,7 +36,6 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   double compute_vector(int) override;
   void write_restart(FILE *) override;
   void restart(char *) override;
-  void post_create() override;
   void grow_arrays(int) override;
   void copy_arrays(int, int, int) override;
   void set_arrays(int) override;
@@ -48,6 +47,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   int maxsize_restart() override;
   void *extract(const char *, int &) override;
   double memory_usage() override;
+  void post_create() override;        // checks the restart's IDs, creates the segment contacts' fix (keyword 'segments')
+  void pre_delete(bool) override;     // and deletes it with this one
 
   /// Bonds computed by this rank at the last force computation (kBond; A is
   /// the atom of lower ID, owned here; f is the force on A, dashpots included).
@@ -64,12 +65,25 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   bool chain_closed(int chain) const { return chains_[chain].closed; }
   soilbag::core::ChainShape chain_shape(int chain);
   double critical_timestep() const { return dt_limit_; }
+  /// Per chain atom (flat index, chain after chain): x y z radius mass owned ingroup (collective).
+  std::vector<double> gather_atoms() const;
+
+  // Topology for the segment contacts (fix_bag_chain_segments.h): bond b joins
+  // the chain-order atoms `first` and `second` of chain `chain`.
+  int bond_count() const { return static_cast<int>(bonds_.size()); }
+  void bond_atoms(int b, int &first, int &second, int &chain) const {
+    first = atoms_[bonds_[b].pa], second = atoms_[bonds_[b].pb], chain = bonds_[b].chain;
+  }
+  bool segments_enabled() const { return !segment_args_.empty(); }
+  bool creating_segments() const { return creating_segments_; }
 
   static constexpr int kBlock = 14;  // global vector entries per block (fix-wide, then per chain)
   // then, at the last leak check: atoms outside every bag, over-stretched bonds, the largest bond strain
   static constexpr int kLeakEntries = 3;
 
  private:
+  void check_restart_ids();           // post_create: bond state in the restart under another ID is an error
+  void create_segments();             // post_create: the companion fix bag/chain/segments
   struct Chain {
     int first_atom, natoms, first_bond, nbonds;
     bool closed;
@@ -126,6 +140,8 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   std::string leak_file_;          // per-event records (keyword leak_file; "": none)
   FILE *leak_fp_;                  // open on rank 0
   bool three_d_;
+  std::vector<std::string> segment_args_;  // keyword 'segments': its law, for fix bag/chain/segments
+  bool creating_segments_;
 
   double **slots_;
   int slots_nmax_;
@@ -142,7 +158,6 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   int local_index(int tag) const;
   int find_slot(int i, int bond) const;
   void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
-  std::vector<double> gather_atoms() const;
   void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
   void min_image(double *d) const;
   std::string bond_name(int b) const;

@@ -37,6 +37,21 @@ inline std::vector<std::string> restart_ids_of_style(LAMMPS_NS::LAMMPS *lmp, con
     const char *id = modify->id_restart_data_global_style(style, k);
     if (id) ids.push_back(id);
   }
+  // The engine matches the style by its first characters, so "bag/chain" also
+  // finds the records of "bag/chain/segments": leave out those of the package's
+  // longer style names.
+  static const char *const longer[] = {"bag/chain/segments"};
+  for (const char *l : longer) {
+    const std::string ls(l), st(style);
+    if (ls.size() <= st.size() || ls.compare(0, st.size(), st) != 0) continue;
+    const int nl = modify->n_restart_data_global_style(l);
+    for (int k = 0; k < nl; ++k) {
+      const char *id = modify->id_restart_data_global_style(l, k);
+      if (!id) continue;
+      for (auto it = ids.begin(); it != ids.end();)
+        it = *it == id ? ids.erase(it) : it + 1;
+    }
+  }
   return ids;
 }
 
@@ -49,7 +64,8 @@ inline std::string quoted_list(const std::vector<std::string> &ids) {
 
 /// The styles of the package that write restart state.
 inline const std::vector<std::string> &stateful_styles() {
-  static const std::vector<std::string> s = {"bag/chain", "wall/servo", "damping/cundall", "energy/balance"};
+  static const std::vector<std::string> s = {"bag/chain", "bag/chain/segments", "wall/servo", "damping/cundall",
+                                              "energy/balance"};
   return s;
 }
 
