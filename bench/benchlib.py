@@ -162,12 +162,12 @@ def load_note() -> str:
 def paper_scene(folder: Path, build: str, np: int = 1) -> Path:
     """The paper's prepared sample (soilbag generate defaults, seed 1, then
     decks/sample_prep at `np` ranks), made once in `folder` and reused; the
-    folder holding soil_packed.restart and bag.chains."""
+    folder holding soil_packed.restart and the scene (scene.json, scene.in)."""
     import os
     import subprocess
     import sys
     from soilbag.io.runner import ROOT, run_deck
-    if (folder / "soil_packed.restart").exists() and (folder / "bag.chains").exists():
+    if (folder / "soil_packed.restart").exists() and (folder / "scene.json").exists():
         return folder
     folder.mkdir(parents=True, exist_ok=True)
     subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), "--seed", "1"],

@@ -37,7 +37,7 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
         folder = out / tag
         res = run_deck(HERE / "in.bench_cyclic", folder, np=1, build=b, timeout=3600,
                        variables={"deck": DECK, "libdir": ROOT / "decks" / "lib", "out": folder, "blocks": blocks,
-                                  "restart": scene / "soil_packed.restart", "chainfile": scene / "bag.chains"})
+                                  "restart": scene / "soil_packed.restart", "scenedir": scene})
         (folder / "screen.txt").write_text(res.output)
         return [x for x in run_blocks(folder / "log.liggghts") if x["label"] == "cyclic"]
 

@@ -44,8 +44,7 @@ def run(out: Path, build: str, quick: bool, baseline: str | None = None) -> str:
         folder = out / tag
         res = run_deck(HERE / "in.bench_prep", folder, np=1, build=b, timeout=3600,
                        variables={"deck": DECK, "libdir": ROOT / "decks" / "lib", "out": folder,
-                                  "data": inputs / "bag.data", "growth": inputs / "bag.growth",
-                                  "chainfile": inputs / "bag.chains", "relax_max": relax})
+                                  "scenedir": inputs, "relax_max": relax})
         (folder / "screen.txt").write_text(res.output)
         bl = run_blocks(folder / "log.liggghts")
         for k, blk in enumerate(bl):

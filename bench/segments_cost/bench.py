@@ -62,7 +62,7 @@ def run(out: Path, build: str, quick: bool) -> str:
         folder = out / f"np{np_}"
         res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=np_, build=build, timeout=7200,
                        variables={"libdir": DECKS / "lib", "out": folder, "restart": prep / "soil_packed.restart",
-                                  "chainfile": prep / "bag.chains", "segments": 1, "timing": 1, "cycles": 1,
+                                  "scenedir": prep, "segments": 1, "timing": 1, "cycles": 1,
                                   "max_blocks": blocks, "snapshots": 0})
         (folder / "screen.txt").write_text(res.output)
         bl = timing_blocks(folder / "log.liggghts")[1:]  # the first block holds the run's start

@@ -430,3 +430,21 @@ def test_error_when_a_bond_outgrows_the_ghost_cutoff(tmp_path, ranks):
     msg = error_message(res)
     assert msg.startswith(P + "bond 1 of chain 1 (atoms 1-2): a particle of radius 0.003 touching it can be "), msg
     assert "so a rank may miss the contact; raise the cutoff with 'communicate single cutoff " in msg
+
+
+# ---------------------------------------------------------------------------
+# The example deck (decks/segments_demo): a coarse bag whose gaps are wider
+# than the soil leaks without segments and holds with them.
+@pytest.mark.parametrize("segments", [0, 1])
+def test_the_example_deck_leaks_without_segments_and_holds_with_them(tmp_path, segments):
+    from soilbag.io.readers import read_table
+    from soilbag.io.runner import ROOT, run_deck
+    run_deck(ROOT / "decks" / "segments_demo" / "in.segments_demo", tmp_path, np=2,
+             variables={"out": tmp_path, "libdir": ROOT / "decks" / "lib", "segments": segments})
+    t = read_table(tmp_path / "segments.txt")
+    outside, contacts = t["outside[-]"], t["contacts[-]"]
+    print(f"segments {segments}: soil outside the bag at the end {outside[-1]:.0f}, segment contacts {contacts[-1]:.0f}")
+    if segments == 0:
+        assert outside[-1] >= 1 and contacts.max() == 0   # the soil runs out through the gaps
+    else:
+        assert outside.max() == 0 and contacts[-1] >= 1
