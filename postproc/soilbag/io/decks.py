@@ -189,6 +189,8 @@ def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
                 r.failed = False
                 target = r.text(_unquote(m.group(1)))
                 p = Path(target)
+                if p.name.startswith(".check_vars_"):
+                    continue        # the range checks' verdict (decks/lib/check_vars.sh), written at run time
                 if not p.is_absolute():
                     p = base / p
                 if r.failed or not p.exists():
@@ -199,3 +201,98 @@ def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
     walk(deck)
     out.values = r.values
     return out
+
+
+# --- the decks' range checks (decks/lib/check_vars.sh), evaluated before a run --------------
+_CHECK = re.compile(r"^\s*shell\s+sh\s+\S*check_vars\.sh\s+\S+\s+(\S+)\s+(.*)$")
+_NUMBER = re.compile(r"^[+-]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][+-]?[0-9]+)?$")
+INT_MAX = 2147483647
+
+
+def _finite_number(s: str) -> bool:
+    return bool(_NUMBER.match(s)) and math.isfinite(float(s))
+
+
+def judge(value: str, rules: str) -> tuple[bool | None, str]:
+    """(whether `value` obeys `rules`, the allowed range in words) with the rules of
+    decks/lib/check_vars.sh (the same words and messages); None when a bound
+    could not be resolved (another variable's value not known before the run)."""
+    parts = rules.split(",")
+    kind = "an integer" if "int" in parts else "a finite number"
+    ok: bool | None = True
+    desc = []
+    for part in parts:
+        word, _, arg = part.partition(":")
+        if word == "oneof":
+            words = arg.split("/")
+            kind = "one of " + ", ".join(words)
+            ok = value in words
+            continue
+        if word == "file":
+            kind = "an existing, readable file"
+            ok = Path(value).is_file()
+            continue
+        if word in ("num", "int"):
+            continue
+        name, eq, bval = arg.rpartition("=")
+        if not eq:
+            bval = arg
+        if not _finite_number(bval):
+            continue            # a bound not known before the run: the deck judges it
+        btxt = format(float(bval), ".10g")
+        btxt = f"{name} = {btxt}" if eq else btxt
+        b = float(bval)
+        text = {"gt": f"> {btxt}", "ge": f">= {btxt}", "lt": f"< {btxt}", "le": f"<= {btxt}",
+                "divides": f"a divisor of {btxt}", "multiple": f"a multiple of {btxt}"}.get(word)
+        if text is None:
+            return None, ""     # a rule this reader does not know: left to the deck
+        desc.append(text)
+        if _finite_number(value):
+            v = float(value)
+            good = {"gt": v > b, "ge": v >= b, "lt": v < b, "le": v <= b,
+                    "divides": v > 0 and math.fmod(b, v) == 0, "multiple": b > 0 and math.fmod(v, b) == 0}[word]
+            if not good:
+                ok = False
+    if kind == "an integer":
+        if not (re.fullmatch(r"[+-]?[0-9]+", value) and abs(int(value)) <= INT_MAX):
+            ok = False
+            if re.fullmatch(r"[+-]?[0-9]+", value):
+                desc.append("within 32 bits (-2147483648 .. 2147483647)")
+    elif kind == "a finite number" and not _finite_number(value):
+        ok = False
+    if desc and desc[0].startswith("a "):
+        desc[0] = "and " + desc[0]
+    return ok, kind + (" " + " and ".join(desc) if desc else "")
+
+
+def range_errors(deck: str | Path, given: Mapping[str, object], cwd: str | Path | None = None) -> list[str]:
+    """The messages the deck's header checks (decks/lib/check_vars.sh lines of the
+    deck and of its includes) would stop on for the variables in `given`,
+    found before the run: ``deck soilbag_cyclic: variable every = 25, but it must
+    be ...``.  Only the given variables are judged (the defaults are the deck's),
+    and a rule whose bound is not known before the run (a value from the scene)
+    is left to the deck."""
+    deck = Path(deck).resolve()
+    g = {k: str(v) for k, v in given.items()}
+    info = read_deck(deck, g, cwd)
+    r = _Resolver(info.values)
+    errors = []
+    for path in info.files:
+        for line in _logical_lines(path.read_text(errors="replace")):
+            m = _CHECK.match(line)
+            if not m:
+                continue
+            r.failed = False
+            name_of_deck = r.text(m.group(1))
+            if r.failed:
+                name_of_deck = deck.name[3:] if deck.name.startswith("in.") else deck.stem
+            words = m.group(2).split()
+            for pair, rules in zip(words[0::2], words[1::2]):
+                var, _, _ = pair.partition("=")
+                if var not in g:
+                    continue
+                rules_text = ",".join(r.text(part) for part in rules.split(","))   # unresolved parts stay $..
+                ok, allowed = judge(g[var], rules_text)
+                if ok is False:
+                    errors.append(f"{name_of_deck}: variable {var} = {g[var] or '(empty)'}, but it must be {allowed}")
+    return errors
