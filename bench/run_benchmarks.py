@@ -42,15 +42,23 @@ def machine() -> str:
     return f"{platform.node()}, {cpu}, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}"
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv=None) -> int:
+    from soilbag.io.options import Parser, check_build
+    p = Parser(prog="bench/run_benchmarks.py", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", default=str(ROOT / "build"))
     p.add_argument("--only", nargs="*", default=None)
     p.add_argument("--quick", action="store_true", help="shorter blocks (a smoke run, noisier)")
     p.add_argument("--baseline", default=None,
                    help="folder holding another liggghts-soilbag to compare with (deck benchmarks)")
-    a = p.parse_args()
+    a = p.parse_args(argv)
     names = sorted(d.name for d in HERE.iterdir() if (d / "bench.py").exists())
+    unknown = [n for n in a.only or [] if n not in names]
+    if unknown:
+        p.error(f"--only {' '.join(unknown)}: no such benchmark (the benchmarks: {', '.join(names)})")
+    check_build(p, a.build)
+    if a.baseline is not None:
+        check_build(p, a.baseline, "--baseline")
     if a.only:
         names = [n for n in names if n in a.only]
     out_root = ROOT / "runs" / "bench"

@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     module = importlib.import_module(COMMANDS[name][0])
     sys.argv[0] = f"python3 -m soilbag {name}"      # argparse's prog in the usage lines
-    return module.main(rest)
+    from .io.options import guarded
+    return guarded(module.main, rest, prog=f"python3 -m soilbag {name}")
 
 
 if __name__ == "__main__":

@@ -46,15 +46,18 @@ def test_the_declarations_of_the_deck_and_its_includes():
 def test_the_main_job_and_the_deck_command_refuse_bad_variables(capsys):
     from soilbag.io.runner import main as deck
     from soilbag.studies.paper import main as run
-    with pytest.raises(SystemExit) as e:
-        run(["--var", "dt", "1e-6", "--var", "dt", "2e-6"])
-    assert e.value.code == 2 and "--var dt given twice (1e-6 and 2e-6)" in capsys.readouterr().err
-    with pytest.raises(SystemExit, match="--var B: the geometry comes from the generator, give --B instead"):
-        run(["--var", "B", "0.3"])
-    with pytest.raises(SystemExit, match="--var no_such_variable: neither decks/sample_prep nor decks/soilbag_cyclic"):
-        run(["--var", "no_such_variable", "1"])
-    assert deck([str(CYCLIC), "rate=1", "rate=2"]) == 2
-    assert "variable rate given twice (1 and 2)" in capsys.readouterr().err
+
+    def refused(main, argv, message):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        err = capsys.readouterr().err
+        assert e.value.code == 2 and message in err and len(err.strip().splitlines()) == 1, err
+
+    refused(run, ["--var", "dt", "1e-6", "--var", "dt", "2e-6"], "--var dt given twice (1e-6 and 2e-6)")
+    refused(run, ["--var", "B", "0.3"], "--var B: the geometry comes from the generator, give --B instead")
+    refused(run, ["--var", "no_such_variable", "1"], "--var no_such_variable: neither decks/sample_prep nor "
+            "decks/soilbag_cyclic")
+    refused(deck, [str(CYCLIC), "rate=1", "rate=2"], "variable rate given twice (1 and 2)")
 
 
 def test_the_deck_command_as_a_module():

@@ -97,10 +97,10 @@ def test_a_folder_without_a_scene_is_refused_with_the_way_to_make_one(tmp_path):
 
 
 @pytest.mark.parametrize("args,message", [
-    (["--B", "0.1", "--H", "0.2"], "stadium needs B >= H > 0, got B=0.1, H=0.2"),
-    (["--B", "nan"], "--B must be a finite number, got nan"),
-    (["--bags", "0"], "--bags must be >= 1, got 0"),
-    (["--d-bag", "0"], "--d-bag must be > 0, got 0.0"),
+    (["--B", "0.1", "--H", "0.2"], "--B 0.1 must be >= --H 0.2"),
+    (["--B", "nan"], "--B must be a finite number > 0, got nan"),
+    (["--bags", "0"], "--bags must be an integer >= 1 (and < 2^31), got 0"),
+    (["--d-bag", "0"], "--d-bag must be a finite number > 0, got 0.0"),
     (["--materials", "no/such.in"], "--materials no/such.in: no such file"),
 ])
 def test_the_generator_refuses_bad_options(tmp_path, capsys, args, message):

@@ -270,24 +270,51 @@ def scene_of(specs: list[BagSpec], p: Particles, seed: int, box, materials: Path
                  atoms=len(p), written_by=provenance(argv))
 
 
-def _check_options(a: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    for name in ("B", "H", "d_bag", "d_min", "d_max", "porosity", "aspect", "width"):
+def option_errors(a: argparse.Namespace) -> list[str]:
+    """What is wrong with the generator's options (checked before anything is
+    written; the main job checks its geometry options with it before any run)."""
+    errors = []
+    for name in ("B", "H", "d_bag", "d_min", "d_max", "aspect", "width"):
         v = getattr(a, name)
-        if v is not None and not math.isfinite(v):
-            parser.error(f"--{name.replace('_', '-')} must be a finite number, got {v}")
-    for name, low in (("n_bag", 3), ("count", 1), ("bags", 1)):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            errors.append(f"--{name.replace('_', '-')} must be a finite number > 0, got {v}")
+    if not (math.isfinite(a.porosity) and 0 < a.porosity < 1):
+        errors.append(f"--porosity must be a number > 0 and < 1, got {a.porosity}")
+    for name, low in (("n_bag", 3), ("count", 1), ("bags", 1), ("seed", 0)):
         v = getattr(a, name)
-        if v is not None and v < low:
-            parser.error(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
-    if not a.d_bag > 0:
-        parser.error(f"--d-bag must be > 0, got {a.d_bag}")
+        if v is not None and not low <= v <= 2147483647:
+            errors.append(f"--{name.replace('_', '-')} must be an integer >= {low} (and < 2^31), got {v}")
+    if errors:
+        return errors
+    if not a.rectangle:
+        if a.B < a.H:
+            errors.append(f"--B {a.B:g} must be >= --H {a.H:g} (the stadium: two semicircles of diameter H joined "
+                          "by straight sides B - H)")
+        elif a.d_bag >= 0.5 * a.H:
+            errors.append(f"--d-bag {a.d_bag:g} must be < H/2 = {0.5 * a.H:g} (the bag particles on its outline "
+                          "must leave room for soil inside)")
+    if a.d_min > a.d_max:
+        errors.append(f"--d-min {a.d_min:g} must be <= --d-max {a.d_max:g}")
+    if a.out.is_dir():
+        errors.append(f"--out {a.out} is a folder, expected the data file to write (e.g. {a.out}/bag.data)")
+    else:
+        q = a.out.resolve().parent
+        while not q.exists():
+            q = q.parent
+        if not q.is_dir():
+            errors.append(f"--out {a.out}: {q} is a file, so the data file's folder cannot be made")
+    if not a.rectangle and not Path(a.materials).is_file():
+        errors.append(f"--materials {a.materials}: no such file (the contact and bond parameters' include)")
+    return errors
 
 
-def main(argv: list[str] | None = None) -> int:
-    a = argparse.ArgumentParser(description="Write a 2D soilbag, or a stack of bags, as a LIGGGHTS data file with "
-                                "its scene description (scene.json and the deck include scene.in beside it; "
-                                "docs/your_own_bag.md), or, with --rectangle, a rectangular sample of its soil for "
-                                "the biaxial test.")
+def parser() -> argparse.ArgumentParser:
+    from .options import Parser
+    a = Parser(prog="python3 -m soilbag generate",
+               description="Write a 2D soilbag, or a stack of bags, as a LIGGGHTS data file with "
+                           "its scene description (scene.json and the deck include scene.in beside it; "
+                           "docs/your_own_bag.md), or, with --rectangle, a rectangular sample of its soil for "
+                           "the biaxial test.")
     a.add_argument("--B", type=float, default=0.40, help="bag width (centreline), m (default: the paper's 0.40)")
     a.add_argument("--H", type=float, default=0.10, help="bag height (centreline), m (default: the paper's 0.10)")
     a.add_argument("--d-bag", type=float, default=0.005, help="bag particle diameter, m (default 0.005)")
@@ -309,8 +336,15 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--aspect", type=float, default=2.0, help="height / width of the rectangle")
     r.add_argument("--width", type=float, default=None,
                    help="rectangle width, m (default: disks of the bag soil's size, from --B --H --d-bag)")
+    return a
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parser()
     args = a.parse_args(argv)
-    _check_options(args, a)
+    errors = option_errors(args)
+    if errors:
+        a.error("; ".join(errors))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     if args.rectangle:
         bag = BagSpec(args.B, args.H, args.d_bag)
@@ -322,8 +356,6 @@ def main(argv: list[str] | None = None) -> int:
               f"diameters {1e3 * d.min():.2f}-{1e3 * d.max():.2f} mm")
         return 0
     materials = args.materials.resolve()
-    if not materials.is_file():
-        a.error(f"--materials {args.materials}: no such file")
     args.count = args.count or 479
     specs = [BagSpec(args.B, args.H, args.d_bag, args.n_bag, args.count, args.d_min, args.d_max,
                      args.porosity, yc=k * (args.H + args.d_bag)) for k in range(args.bags)]
@@ -346,4 +378,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag generate"))

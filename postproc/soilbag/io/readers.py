@@ -14,11 +14,23 @@ import numpy as np
 PathOrText = str | os.PathLike
 
 
-def _text(source: PathOrText) -> str:
-    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source
-                                           and Path(source).exists()):
-        return Path(source).read_text(errors="replace")
-    return str(source)
+class ReaderError(ValueError):
+    """A file (or text) that is not what the reader expects; the message names the
+    path and what was expected."""
+
+
+def _text(source: PathOrText, expected: str) -> tuple[str, str]:
+    """(text, what to call it in a message).  A path (os.PathLike, or a str without
+    a line break) must be a readable file: a missing path is an error naming it,
+    never text to parse (which would give an empty result)."""
+    if isinstance(source, os.PathLike) or (isinstance(source, str) and "\n" not in source):
+        p = Path(source)
+        if p.is_dir():
+            raise ReaderError(f"{p}: is a folder, expected {expected}")
+        if not p.is_file():
+            raise ReaderError(f"{p}: no such file (expected {expected})")
+        return p.read_text(errors="replace"), str(p)
+    return str(source), "the text given"
 
 
 def _is_number(token: str) -> bool:
@@ -27,6 +39,11 @@ def _is_number(token: str) -> bool:
         return True
     except ValueError:
         return False
+
+
+THERMO = "a LIGGGHTS log or screen output with thermo output"
+DUMP = "a LIGGGHTS 'dump custom' or 'dump local' text file"
+TABLE = "a table with a '# name ...' header line (fix print, fix ave/time)"
 
 
 def read_thermo(source: PathOrText) -> list[dict[str, np.ndarray]]:
@@ -44,7 +61,8 @@ def read_thermo(source: PathOrText) -> list[dict[str, np.ndarray]]:
             data = np.array(rows, dtype=float).reshape(-1, len(header))
             blocks.append({name: data[:, j] for j, name in enumerate(header)})
 
-    for line in _text(source).splitlines():
+    text, name = _text(source, THERMO)
+    for line in text.splitlines():
         words = line.split()
         if not words:
             continue
@@ -57,6 +75,8 @@ def read_thermo(source: PathOrText) -> list[dict[str, np.ndarray]]:
         elif header is not None and len(words) == len(header) and all(map(_is_number, words)):
             rows.append([float(w) for w in words])
     close()
+    if not blocks:
+        raise ReaderError(f"{name}: no thermo block (a 'Step ...' header line), expected {THERMO}")
     return blocks
 
 
@@ -65,11 +85,11 @@ def thermo_table(source: PathOrText) -> dict[str, np.ndarray]:
     the last row of the run before it; it is dropped)."""
     blocks = read_thermo(source)
     if not blocks:
-        raise ValueError("no thermo output found")
+        raise ReaderError("no thermo output found")
     out = {k: v.copy() for k, v in blocks[0].items()}
     for b in blocks[1:]:
         if list(b) != list(out):
-            raise ValueError("thermo columns change between runs; read the blocks separately")
+            raise ReaderError("thermo columns change between runs; read the blocks separately")
         skip = 1 if len(b["Step"]) and len(out["Step"]) and b["Step"][0] == out["Step"][-1] else 0
         for k in out:
             out[k] = np.concatenate([out[k], b[k][skip:]])
@@ -93,21 +113,31 @@ class Frame:
 
 def read_dump(source: PathOrText) -> list[Frame]:
     """Frames of a LIGGGHTS/LAMMPS ``dump custom`` text file."""
-    lines = _text(source).splitlines()
+    text, name = _text(source, DUMP)
+    lines = text.splitlines()
     frames: list[Frame] = []
     i = 0
     while i < len(lines):
         if not lines[i].startswith("ITEM: TIMESTEP"):
             i += 1
             continue
-        step = int(lines[i + 1])
-        n = int(lines[i + 3])
-        box = np.array([[float(t) for t in lines[i + 5 + k].split()[:2]] for k in range(3)])
-        names = lines[i + 8].split()[2:]
-        data = np.array([[float(t) for t in l.split()] for l in lines[i + 9:i + 9 + n]], dtype=float)
-        data = data.reshape(n, len(names))
-        frames.append(Frame(step, box, {name: data[:, j] for j, name in enumerate(names)}))
+        try:
+            step = int(lines[i + 1])
+            n = int(lines[i + 3])
+            box = np.array([[float(t) for t in lines[i + 5 + k].split()[:2]] for k in range(3)])
+            names = lines[i + 8].split()[2:]
+            body = lines[i + 9:i + 9 + n]
+            if len(body) < n:
+                raise ValueError(f"{n} rows announced, {len(body)} present (a truncated file?)")
+            data = np.array([[float(t) for t in l.split()] for l in body], dtype=float)
+            data = data.reshape(n, len(names))
+        except (ValueError, IndexError) as e:
+            raise ReaderError(f"{name}: frame {len(frames) + 1} (line {i + 1}) is not readable ({e}); "
+                              f"expected {DUMP}") from None
+        frames.append(Frame(step, box, {c: data[:, j] for j, c in enumerate(names)}))
         i += 9 + n
+    if not frames:
+        raise ReaderError(f"{name}: no 'ITEM: TIMESTEP' line, expected {DUMP}")
     return frames
 
 
@@ -120,7 +150,8 @@ def read_table(source: PathOrText) -> dict[str, np.ndarray]:
     """
     names: list[str] | None = None
     rows: list[list[float]] = []
-    for line in _text(source).splitlines():
+    text, name = _text(source, TABLE)
+    for k, line in enumerate(text.splitlines()):
         s = line.strip()
         if not s:
             continue
@@ -130,11 +161,12 @@ def read_table(source: PathOrText) -> dict[str, np.ndarray]:
             continue
         words = s.split()
         if all(map(_is_number, words)):
+            if names is not None and len(words) != len(names):
+                raise ReaderError(f"{name}: line {k + 1} has {len(words)} columns, the header names "
+                                  f"{len(names)}; expected {TABLE}")
             rows.append([float(w) for w in words])
     if names is None:
-        raise ValueError("table has no '# name ...' header line")
-    if rows and len(rows[0]) != len(names):
-        raise ValueError(f"header names {len(names)} columns, data has {len(rows[0])}")
+        raise ReaderError(f"{name}: no '# name ...' header line, expected {TABLE}")
     data = np.array(rows, dtype=float).reshape(-1, len(names))
     return {name: data[:, j] for j, name in enumerate(names)}
 

@@ -193,29 +193,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     variable against the deck's declarations and writing the run record
     run_<deck>.json beside its outputs.  A deck that declares libdir gets the
     package's decks/lib unless libdir is given."""
-    import argparse
-    p = argparse.ArgumentParser(description=main.__doc__)
-    p.add_argument("deck")
-    p.add_argument("-np", type=int, default=1, help="MPI ranks (1)")
-    p.add_argument("--in", dest="folder", default=".", help="folder to run in (created; default: here)")
+    from .options import Parser, check_build, existing_file, folder_to_write, positive_int
+    p = Parser(prog="python3 -m soilbag deck", description=main.__doc__)
+    p.add_argument("deck", type=existing_file)
+    p.add_argument("-np", type=positive_int, default=1, help="MPI ranks (1)")
+    p.add_argument("--in", dest="folder", type=folder_to_write, default=".",
+                   help="folder to run in (created; default: here)")
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
     p.add_argument("vars", nargs="*", help="deck variables as name=value")
     a = p.parse_intermixed_args(argv)
-    bad = [v for v in a.vars if "=" not in v]
+    bad = [v for v in a.vars if "=" not in v or not v.split("=", 1)[0]]
     if bad:
         p.error(f"variables are name=value, got {' '.join(bad)}")
+    check_build(p, a.build)
     try:
         variables = variables_from_pairs((v.split("=", 1) for v in a.vars), "variable")
-        from .decks import read_deck
+        from .decks import range_errors, read_deck
         if "libdir" not in variables and "libdir" in read_deck(a.deck, {}, ROOT).declared:
             variables["libdir"] = str(ROOT / "decks" / "lib")   # the package's includes from any folder
+        check_variables(Path(a.deck).resolve(), variables, Path(a.folder))
+        errors = range_errors(a.deck, variables, a.folder)
+        if errors:
+            p.error("; ".join(errors))
         res = run_deck(a.deck, Path(a.folder), a.np, variables, build=a.build, check=False, on_line=print,
                        timeout=None)
     except DeckError as e:
-        print(f"soilbag deck: {e}", file=sys.stderr)
-        return 2
+        p.error(str(e))
     return res.returncode
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag deck"))

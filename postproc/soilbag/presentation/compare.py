@@ -239,18 +239,24 @@ def compare(runs: dict[str, an.Run], out: Path, with_figures: bool = True) -> di
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("folders", nargs="+", help="cyclic-test or main-job folders")
+    from ..io.options import Parser, existing_folder, folder_to_write
+    p = Parser(prog="python3 -m soilbag compare", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folders", nargs="+", type=existing_folder, help="cyclic-test or main-job folders")
     p.add_argument("--label", action="append", default=None, help="a label per folder, in order (default: its name)")
-    p.add_argument("--out", default="compare", help="folder for compare.md, compare.json and the figures (./compare)")
+    p.add_argument("--out", type=folder_to_write, default="compare", help="folder for compare.md, compare.json and the figures (./compare)")
     p.add_argument("--no-figures", action="store_true")
     a = p.parse_args(argv)
+    if len(a.folders) < 2:
+        p.error(f"compare needs at least two run folders, got {len(a.folders)}")
+    if a.label is not None and len(a.label) != len(a.folders):
+        p.error(f"--label given {len(a.label)} time(s) for {len(a.folders)} folder(s): one label per folder")
     start = time.monotonic()
     try:
         runs = collect(a.folders, a.label)
         paths = compare(runs, Path(a.out), not a.no_figures)
     except (SceneError, FileNotFoundError) as e:
-        print(f"soilbag compare: {e}", file=sys.stderr)
+        print(f"python3 -m soilbag compare: error: {e}", file=sys.stderr)
         return 2
     for name, path in paths.items():
         print(f"{name + ':':<17} {path}")
@@ -259,4 +265,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag compare"))

@@ -140,15 +140,18 @@ def post(folder: str | Path, with_figures: bool = True) -> dict[str, Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("folder", help="a run folder: the main job's, a cyclic test's or a preparation's")
+    from ..io.options import Parser, existing_folder
+    p = Parser(prog="python3 -m soilbag post", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folder", type=existing_folder,
+                   help="a run folder: the main job's, a cyclic test's or a preparation's")
     p.add_argument("--no-figures", action="store_true", help="tables, report and summary only")
     a = p.parse_args(argv)
     start = time.monotonic()
     try:
         paths = post(a.folder, not a.no_figures)
     except (SceneError, FileNotFoundError) as e:
-        print(f"soilbag post: {e}", file=sys.stderr)
+        print(f"python3 -m soilbag post: error: {e}", file=sys.stderr)
         return 2
     for name, path in paths.items():
         print(f"{name + ':':<22} {path}")
@@ -157,4 +160,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag post"))

@@ -318,14 +318,18 @@ def cost_estimate(spec: Spec) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from ..io.options import Parser, check_build, positive_int
+    p = Parser(prog="python3 -m soilbag study", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("what", choices=["run", "report", "all"])
     p.add_argument("--build", default=str(ROOT / "build"))
-    p.add_argument("--jobs", type=int, default=2, help="runs at a time (default 2: the machine's cores)")
+    p.add_argument("--jobs", type=positive_int, default=2, help="runs at a time (default 2: the machine's cores)")
     p.add_argument("--quick", action="store_true", help="two short runs only (checks the machinery)")
     p.add_argument("--no-resolution", action="store_true", help="skip the particle-count runs")
     p.add_argument("--only", nargs="*", default=None, help="run only these spec names")
     a = p.parse_args(argv)
+    if a.what in ("run", "all"):
+        check_build(p, a.build)
     build = Path(a.build).resolve()
     OUT.mkdir(parents=True, exist_ok=True)
     logfile = open(OUT / "study.log", "a")
@@ -355,4 +359,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag study"))

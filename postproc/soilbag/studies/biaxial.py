@@ -365,18 +365,20 @@ def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    p = argparse.ArgumentParser(description="Biaxial tests of the paper's soil at several confining "
-                                "stresses and the Mohr-Coulomb fit (phi_s, c_s).")
-    p.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
-    p.add_argument("--out", type=Path, default=Path("runs/biaxial"), help="run folder")
-    p.add_argument("--sigma3", type=float, nargs="+", default=list(DEFAULT_SIGMA3),
+    from ..io.options import (Parser, check_build, folder_to_write, fraction, nonnegative_int, positive_float,
+                              positive_int)
+    p = Parser(prog="python3 -m soilbag biaxial", description="Biaxial tests of the paper's soil at several "
+               "confining stresses and the Mohr-Coulomb fit (phi_s, c_s).")
+    p.add_argument("--np", type=positive_int, default=2, help="MPI ranks (default 2)")
+    p.add_argument("--out", type=folder_to_write, default=Path("runs/biaxial"), help="run folder")
+    p.add_argument("--sigma3", type=positive_float, nargs="+", default=list(DEFAULT_SIGMA3),
                    help="confining stresses, Pa (default 5e3 15e3 30e3 60e3)")
-    p.add_argument("--count", type=int, default=800, help="disks in the sample (default 800)")
-    p.add_argument("--seed", type=int, default=1, help="sample seed (default 1)")
-    p.add_argument("--inertial", type=float, default=5e-4,
+    p.add_argument("--count", type=positive_int, default=800, help="disks in the sample (default 800)")
+    p.add_argument("--seed", type=nonnegative_int, default=1, help="sample seed (default 1)")
+    p.add_argument("--inertial", type=positive_float, default=5e-4,
                    help="inertial number at sigma3 that sets each test's strain rate (default 5e-4)")
-    p.add_argument("--strain", type=float, default=0.15, help="axial strain at the end (default 0.15)")
-    p.add_argument("--window", type=float, default=0.01,
+    p.add_argument("--strain", type=fraction, default=0.15, help="axial strain at the end (default 0.15)")
+    p.add_argument("--window", type=positive_float, default=0.01,
                    help="axial-strain window of the running mean before the peak is taken (default 0.01)")
     p.add_argument("--set", nargs="+", default=[], metavar="NAME=VALUE",
                    help="other deck variables (decks/biaxial/in.biaxial header), e.g. every=500 tol=1e-4")
@@ -385,8 +387,22 @@ def main(argv: list[str] | None = None) -> int:
                    help="where to write phi_s, c_s (default <out>/soil_strength.json; make biaxial: "
                         "postproc/soilbag/data/soil_strength.json)")
     a = p.parse_args(argv)
-    if any("=" not in v for v in a.set):
-        p.error(f"--set takes NAME=VALUE pairs, got {a.set}")
+    if any("=" not in v or not v.split("=", 1)[0] for v in a.set):
+        p.error(f"--set takes NAME=VALUE pairs, got {' '.join(a.set)}")
+    if a.strength_file is not None and a.strength_file.is_dir():
+        p.error(f"--strength-file {a.strength_file} is a folder, expected the JSON file to write")
+    from ..io.decks import range_errors
+    from ..io.runner import ROOT, DeckError, check_variables, variables_from_pairs
+    deck = ROOT / "decks" / "biaxial" / "in.biaxial"
+    try:
+        given = variables_from_pairs([v.split("=", 1) for v in a.set], "--set")
+        check_variables(deck, {"libdir": ROOT / "decks" / "lib", **given}, Path.cwd())
+    except DeckError as e:
+        p.error(str(e))
+    errors = range_errors(deck, {"libdir": ROOT / "decks" / "lib", **given})
+    if errors:
+        p.error("; ".join(errors))
+    check_build(p, a.build)
     out = a.out.resolve()
     return run_study(out, a.np, a.sigma3, a.count, a.seed, a.inertial, a.strain, a.window, a.build,
                      (a.strength_file or out / "soil_strength.json").resolve(), argv,
@@ -394,4 +410,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag biaxial"))

@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
 import time
@@ -28,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.prep import PrepSummary, summarize
+from ..io.options import (Parser, check_build, existing_file, folder_to_write, fraction, guarded,
+                          nonnegative_int, positive_float, positive_int)
 from ..io.runner import ROOT, DeckError, run_deck, variables_from_pairs
 from ..model.calibration import soil_strength
 from ..presentation.post import MAIN_FILE, post_main
@@ -48,20 +51,86 @@ class Prepared:
     wall_time: float
 
 
+STATE_FILE = "run_state.json"
+STATE_FORMAT = "soilbag main job restart points 1"
+
+
+@dataclass
+class RunState:
+    """The main job's restart points, in <out>/run_state.json: the options that
+    define the results, the accepted sample and the finished cyclic cases.
+    Each save writes a temporary file and renames it over the old one, so a kill
+    in the middle of a save leaves the previous restart point intact."""
+    path: Path | None
+    data: dict
+
+    @classmethod
+    def open(cls, out: Path, options: dict, fresh: bool) -> "RunState":
+        path = out / STATE_FILE
+        if path.exists() and not fresh:
+            try:
+                data = json.loads(path.read_text())
+            except json.JSONDecodeError as e:
+                raise SystemExit(f"{path}: not readable as JSON ({e}): remove it, or give --fresh to start again")
+            if data.get("format") != STATE_FORMAT:
+                raise SystemExit(f"{path}: not a restart point of the main job (format {data.get('format')!r}): "
+                                 "give --fresh to start again")
+            if data.get("options") != options:
+                diff = sorted(k for k in set(options) | set(data.get("options", {}))
+                              if options.get(k) != data.get("options", {}).get(k))
+                raise SystemExit(f"{out} holds an interrupted main job started with other options ({', '.join(diff)} "
+                                 "differ): run it again with the same options to continue it, give --fresh to "
+                                 "start again, or choose another --out")
+            if data.get("finished"):
+                print(f"{out}: a finished main job with these options; running it again (--fresh)")
+                data = {}
+            else:
+                done = [k for k in ("prep",) if k in data] + list(data.get("cases", {}))
+                print(f"continuing the interrupted main job in {out} from its restart point "
+                      f"({', '.join(done) if done else 'nothing finished yet'})")
+                data["resumed"] = data.get("resumed", 0) + 1
+        else:
+            data = {}
+        state = cls(path, data or {"format": STATE_FORMAT, "options": options})
+        state.save()
+        return state
+
+    def save(self, **changes) -> None:
+        self.data.update(changes)
+        if self.path is None:
+            return
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w") as f:
+            f.write(json.dumps(self.data, indent=1) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+
+
 def _fail(result, what: str) -> None:
     msg = "\n".join(result.errors()) or result.output[-3000:]
     raise SystemExit(f"{what} failed (exit {result.returncode}):\n{msg}")
 
 
 def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict,
-            geometry_args: list[str] = ()) -> Prepared:
+            geometry_args: list[str] = (), state: "RunState | None" = None) -> Prepared:
     """Generates (soilbag.io.generator with `geometry_args`) and prepares samples from
-    `seed` on until one passes the fabric criterion (at most `tries`)."""
-    rejected = []
-    start = time.monotonic()
-    for attempt in range(tries):
+    `seed` on until one passes the fabric criterion (at most `tries`).  With a
+    `state`, each finished attempt is a restart point: a run started again after
+    a kill skips the samples already judged and the accepted one."""
+    state = state or RunState(None, {})
+    rejected = [tuple(r) for r in state.data.get("prep_rejected", [])]
+    done = state.data.get("prep")
+    if done is not None:
+        folder = out / done["folder"]
+        print(f"sample of seed {done['seed']}: prepared before (restart point in {state.path.name}), kept")
+        return Prepared(folder, done["seed"], summarize(folder), rejected, done["wall_time"])
+    start = time.monotonic() - state.data.get("prep_wall", 0.0)
+    for attempt in range(len(rejected), tries):
         s = seed + attempt
         folder = out / f"prep_seed{s}"
+        if folder.exists():
+            shutil.rmtree(folder)        # a sample interrupted half-way: made again from the start
         folder.mkdir(parents=True, exist_ok=True)
         gen = subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"),
                               "--seed", str(s), *geometry_args],
@@ -82,17 +151,37 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
         if res.returncode != 0:
             _fail(res, "sample preparation")
         summary = summarize(folder)
-        if abs(summary.anisotropy) < ANISOTROPY_LIMIT:
+        accepted = abs(summary.anisotropy) < ANISOTROPY_LIMIT
+        if accepted:
             print(f"sample of seed {s}: fabric anisotropy {summary.anisotropy:+.1%}, accepted")
-            return Prepared(folder, s, summary, rejected, time.monotonic() - start)
-        print(f"sample of seed {s}: fabric anisotropy {summary.anisotropy:+.1%} > {ANISOTROPY_LIMIT:.0%}, "
-              "regenerating with the next seed")
-        rejected.append((s, summary.anisotropy))
-    print(f"no sample within {ANISOTROPY_LIMIT:.0%} in {tries} tries: using the last one")
-    return Prepared(folder, s, summary, rejected, time.monotonic() - start)
+        elif attempt + 1 < tries:
+            print(f"sample of seed {s}: fabric anisotropy {summary.anisotropy:+.1%} > {ANISOTROPY_LIMIT:.0%}, "
+                  "regenerating with the next seed")
+        else:
+            print(f"sample of seed {s}: fabric anisotropy {summary.anisotropy:+.1%} > {ANISOTROPY_LIMIT:.0%}; "
+                  f"no sample within {ANISOTROPY_LIMIT:.0%} in {tries} tries: using the last one")
+        if not accepted:
+            rejected.append((s, summary.anisotropy))
+        wall = time.monotonic() - start
+        if accepted or attempt + 1 == tries:
+            state.save(prep={"folder": folder.name, "seed": s, "wall_time": wall},
+                       prep_rejected=rejected[:-1] if not accepted else rejected)
+            return Prepared(folder, s, summary, rejected[:-1] if not accepted else rejected, wall)
+        state.save(prep_rejected=rejected, prep_wall=wall)
+    raise AssertionError("unreachable")
 
 
-def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, variables: dict, label: str) -> float:
+def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, variables: dict, label: str,
+           state: RunState | None = None, case: str = "") -> float:
+    """One cyclic test in `folder`; with a `state`, a case finished before (a restart
+    point) is kept, and one interrupted half-way is run again from its start
+    (its folder emptied first, so no output of the interrupted run remains)."""
+    finished = (state.data.get("cases", {}) if state else {}).get(case)
+    if finished is not None and (folder / "cyclic.txt").exists():
+        print(f"{label.strip()}: finished before (restart point), kept")
+        return finished
+    if folder.exists():
+        shutil.rmtree(folder)
     folder.mkdir(parents=True, exist_ok=True)
 
     def parse(v):
@@ -105,28 +194,38 @@ def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, varia
     prog.close()
     if res.returncode != 0:
         _fail(res, f"cyclic test ({label.strip()})")
+    if state is not None:
+        state.save(cases={**state.data.get("cases", {}), case: res.wall_time})
     return res.wall_time
 
 
 # the generator's options that the main job passes on (soilbag.io.generator --help)
-GENERATOR_OPTIONS = [("--B", float, "bag width (centreline), m (default: the paper's 0.40)"),
-                     ("--H", float, "bag height (centreline), m (default: the paper's 0.10)"),
-                     ("--d-bag", float, "bag particle diameter, m (0.005)"),
-                     ("--n-bag", int, "bag particles per bag (default: the paper's spacing ratio)"),
-                     ("--count", int, "soil disks per bag (479)"),
-                     ("--d-min", float, "smallest soil diameter before scaling, m (0.004)"),
-                     ("--d-max", float, "largest soil diameter before scaling, m (0.016)"),
-                     ("--porosity", float, "target 2D porosity of the soil in the bag (0.18)"),
-                     ("--bags", int, "bags stacked vertically, touching (1)"),
-                     ("--materials", str, "contact and bond parameters include (decks/lib/materials_paper.in)")]
+GENERATOR_OPTIONS = [("--B", positive_float, "bag width (centreline), m (default: the paper's 0.40)"),
+                     ("--H", positive_float, "bag height (centreline), m (default: the paper's 0.10)"),
+                     ("--d-bag", positive_float, "bag particle diameter, m (0.005)"),
+                     ("--n-bag", positive_int, "bag particles per bag (default: the paper's spacing ratio)"),
+                     ("--count", positive_int, "soil disks per bag (479)"),
+                     ("--d-min", positive_float, "smallest soil diameter before scaling, m (0.004)"),
+                     ("--d-max", positive_float, "largest soil diameter before scaling, m (0.016)"),
+                     ("--porosity", fraction, "target 2D porosity of the soil in the bag (0.18)"),
+                     ("--bags", positive_int, "bags stacked vertically, touching (1)"),
+                     ("--materials", existing_file, "contact and bond parameters include (decks/lib/materials_paper.in)")]
 
 
-def split_variables(extra: dict[str, str]) -> tuple[dict, dict]:
+PREP_DECK = DECKS / "sample_prep" / "in.sample_prep"
+TEST_DECK = DECKS / "soilbag_cyclic" / "in.soilbag_cyclic"
+
+
+def split_variables(extra: dict[str, str], materials: str | os.PathLike | None = None) -> tuple[dict, dict]:
     """--var NAME VALUE given to the main job: to the decks that declare NAME
-    (the preparation, the cyclic test or both); SystemExit when neither does."""
+    (the preparation, the cyclic test or both, with their includes: the scene's
+    materials include is `materials`, the generator's default unless given);
+    SystemExit when neither does."""
     from ..io.decks import read_deck
-    prep_names = set(read_deck(DECKS / "sample_prep" / "in.sample_prep", {"libdir": DECKS / "lib"}).declared)
-    test_names = set(read_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", {"libdir": DECKS / "lib"}).declared)
+    from ..io.generator import MATERIALS
+    given = {"libdir": DECKS / "lib", "scene_materials": Path(materials or MATERIALS).resolve()}
+    prep_names = set(read_deck(PREP_DECK, given).declared)
+    test_names = set(read_deck(TEST_DECK, given).declared)
     geometry = {"B", "H", "d_bag", "yc", "nbags"}
     bad = [n for n in extra if n in geometry]
     if bad:
@@ -139,16 +238,33 @@ def split_variables(extra: dict[str, str]) -> tuple[dict, dict]:
     return ({k: v for k, v in extra.items() if k in prep_names}, {k: v for k, v in extra.items() if k in test_names})
 
 
+def option_errors(a, geometry_args: list[str], prep_vars: dict, test_vars: dict) -> list[str]:
+    """Everything the main job can check before it starts: the generator's options
+    (soilbag.io.generator.option_errors) and the decks' range checks
+    (decks/lib/check_vars.sh rules in their headers) on the variables it will give them."""
+    from ..io import generator
+    from ..io.decks import range_errors
+    g = generator.parser().parse_args([*geometry_args, "--out", str(Path(a.out) / "prep_seed0" / "bag.data")])
+    errors = generator.option_errors(g)
+    lib = {"libdir": DECKS / "lib", "scene_materials": Path(a.materials or generator.MATERIALS).resolve()}
+    errors += [e for e in range_errors(PREP_DECK, {**lib, **prep_vars})]
+    errors += [e for e in range_errors(TEST_DECK, {**lib, **test_vars})]
+    return errors
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
-    p.add_argument("--out", default=str(ROOT / "runs" / "main"), help="output folder")
+    p = Parser(prog="python3 -m soilbag run", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--np", type=positive_int, default=2, help="MPI ranks (default 2)")
+    p.add_argument("--out", type=folder_to_write, default=str(ROOT / "runs" / "main"), help="output folder")
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
-    p.add_argument("--seed", type=int, default=1, help="first seed of the sample generator")
-    p.add_argument("--tries", type=int, default=5, help="samples to try for the fabric criterion")
-    p.add_argument("--cycles", type=int, default=3)
-    p.add_argument("--rate", type=float, default=None, help="loading rate, N/s per metre (deck default)")
+    p.add_argument("--seed", type=nonnegative_int, default=1, help="first seed of the sample generator")
+    p.add_argument("--tries", type=positive_int, default=5, help="samples to try for the fabric criterion")
+    p.add_argument("--cycles", type=positive_int, default=3)
+    p.add_argument("--rate", type=positive_float, default=None, help="loading rate, N/s per metre (deck default)")
     p.add_argument("--no-friction", action="store_true", help="skip the plate-friction case (Fig. 12)")
+    p.add_argument("--fresh", action="store_true",
+                   help="start again from scratch: ignore the restart points of an interrupted run in --out")
     p.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
                    help="deck variable, given to the deck(s) that declare it (e.g. --var dt 1e-6, --var mu_ss 0.3); "
                         "each name once")
@@ -159,45 +275,61 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out).resolve()
     try:
         extra = variables_from_pairs(a.var, "--var")
+        prep_vars, test_extra = split_variables(extra, a.materials)
     except DeckError as e:
         p.error(str(e))
-    prep_vars, test_extra = split_variables(extra)
+    except SystemExit as e:
+        p.error(str(e))
     geometry_args = []
     for flag, _, _ in GENERATOR_OPTIONS:
         value = getattr(a, flag[2:].replace("-", "_"))
         if value is not None:
             geometry_args += [flag, str(value)]
+    test_vars = {"cycles": a.cycles, **test_extra}
+    if a.rate:
+        test_vars["rate"] = a.rate
+    friction = {**test_vars, **{k: v for k, v in FRICTION_CASE.items() if k not in test_extra}}
+    errors = option_errors(a, geometry_args, prep_vars, test_vars)
+    if errors:
+        p.error("; ".join(errors))
+    check_build(p, a.build)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     command = "python3 -m soilbag run " + " ".join(sys.argv[1:] if argv is None else argv)
 
-    prep = prepare(out, a.seed, a.np, a.build, a.tries, prep_vars, geometry_args)
-    test_vars = {"cycles": a.cycles, **test_extra}
-    if a.rate:
-        test_vars["rate"] = a.rate
+    # restart points: the options that define the results (not --build, --out, --fresh)
+    options = {"np": a.np, "seed": a.seed, "tries": a.tries, "no_friction": a.no_friction,
+               "generator_args": geometry_args, "prep_variables": {k: str(v) for k, v in prep_vars.items()},
+               "test_variables": {k: str(v) for k, v in test_vars.items()}}
+    state = RunState.open(out, options, a.fresh)
+    prep = prepare(out, a.seed, a.np, a.build, a.tries, prep_vars, geometry_args, state)
     walls = {"sample preparation": prep.wall_time}
     cases = {"smooth": "cyclic_smooth"}
-    walls["smooth"] = cyclic(out / "cyclic_smooth", prep, a.np, a.build, test_vars, "cyclic test, smooth plates ")
+    walls["smooth"] = cyclic(out / "cyclic_smooth", prep, a.np, a.build, test_vars, "cyclic test, smooth plates ",
+                             state, "smooth")
     if not a.no_friction:
-        friction = {**test_vars, **{k: v for k, v in FRICTION_CASE.items() if k not in test_extra}}
         cases["friction"] = "cyclic_friction"
         walls["friction"] = cyclic(out / "cyclic_friction", prep, a.np, a.build, friction,
-                                   f"cyclic test, plate friction {friction['mu_bw']} ")
+                                   f"cyclic test, plate friction {friction['mu_bw']} ", state, "friction")
     total = time.monotonic() - t0
+    if state.data.get("resumed"):
+        total = sum(walls.values())     # the blocks' own wall times, over the sessions
     main_record = {"kind": "soilbag main job", "command": command, "date": time.strftime("%Y-%m-%d %H:%M"),
                    "machine": f"{platform.node()}, {os.cpu_count()} cores", "np": a.np,
                    "generator_args": geometry_args, "test_variables": {k: str(v) for k, v in test_vars.items()},
                    "prep": {"folder": prep.folder.name, "seed": prep.seed, "rejected": prep.rejected},
-                   "cases": cases, "walls": walls, "wall_total_s": total}
+                   "cases": cases, "walls": walls, "wall_total_s": total,
+                   "resumed": state.data.get("resumed", 0)}
     (out / MAIN_FILE).write_text(json.dumps(main_record, indent=1) + "\n")
     paths = post_main(out, soil_strength())
     print(f"\n{'report:':<20} {paths['report']}")
     for name, path in paths.items():
         if name != "report":
             print(f"{name + ':':<20} {path}")
+    state.save(finished=True)
     print(f"runs:    {out}  (total wall time {total / 60:.1f} min at {a.np} ranks)")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(guarded(main, prog="python3 -m soilbag run"))

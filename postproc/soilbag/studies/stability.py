@@ -270,15 +270,18 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from ..io.options import Parser, check_build, folder_to_write, positive_int
+    p = Parser(prog="python3 -m soilbag stability", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--size", choices=sorted(SIZES), default="small")
-    p.add_argument("--np", type=int, default=2)
+    p.add_argument("--np", type=positive_int, default=2)
     p.add_argument("--cases", nargs="*", default=[c.name for c in CASES], choices=[c.name for c in CASES])
-    p.add_argument("--out", default=str(ROOT / "runs" / "stability"))
+    p.add_argument("--out", type=folder_to_write, default=str(ROOT / "runs" / "stability"))
     p.add_argument("--build", default=None)
     p.add_argument("--threshold", action="store_true",
                    help="measure the observed blow-up threshold of each case's prepared sample instead")
     a = p.parse_args(argv)
+    check_build(p, a.build)
     out = Path(a.out).resolve() / a.size
     if a.threshold:
         lines = ["| case | estimate [s] | stable at the estimate | largest stable dt [s] | smallest unstable dt [s] | "
@@ -311,4 +314,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag stability"))
