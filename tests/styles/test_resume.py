@@ -8,7 +8,8 @@ be byte-identical to an uninterrupted job's.
 
 A small scene (B 0.2 m, H 0.06 m, 60 soil disks, one cycle at 4x the paper's rate),
 1 rank: the whole process group (python, mpirun, the engine) is killed with SIGKILL
-while the cyclic test is half-way, then the same command is run again."""
+half-way through the sample preparation, the same command run again and killed
+half-way through the cyclic test, and run again to its end."""
 from __future__ import annotations
 
 import json
@@ -37,11 +38,27 @@ def env() -> dict:
     return {**os.environ, "PYTHONPATH": str(ROOT / "postproc")}
 
 
-def rows(path: Path) -> int:
+def rows(path: Path, column: str = "t[s]") -> int:
     try:
-        return len(read_table(path)["t[s]"])
-    except (OSError, ValueError):
+        return len(read_table(path)[column])
+    except (OSError, ValueError, KeyError):
         return 0
+
+
+def kill_when(out: Path, ready, timeout: float = 300) -> None:
+    """Starts the job in its own process group and kills the whole group (python,
+    mpirun, the engine) with SIGKILL once ready() is true."""
+    proc = subprocess.Popen(command(out), env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + timeout
+    try:
+        while not ready():
+            assert proc.poll() is None, "the job ended before it could be killed"
+            assert time.monotonic() < deadline, "the job never got there"
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
 
 
 def test_a_killed_main_job_continues_from_its_restart_point(tmp_path):
@@ -51,22 +68,16 @@ def test_a_killed_main_job_continues_from_its_restart_point(tmp_path):
     n_whole = rows(whole / "cyclic_smooth" / "cyclic.txt")
     assert n_whole > 20
 
-    # the same job, killed (process group, SIGKILL) once its cyclic test is about half-way
-    proc = subprocess.Popen(command(killed), env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    deadline = time.monotonic() + 300
-    try:
-        while rows(killed / "cyclic_smooth" / "cyclic.txt") < n_whole // 2:
-            assert proc.poll() is None, "the job ended before it could be killed"
-            assert time.monotonic() < deadline, "the cyclic test never got half-way"
-            time.sleep(0.05)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait()
+    # the same job, killed (process group, SIGKILL) half-way through its sample preparation ...
+    kill_when(killed, lambda: rows(killed / "prep_seed3" / "prep.txt", "step") >= 10)
+    state = json.loads((killed / "run_state.json").read_text())
+    assert "prep" not in state and not (killed / "prep_seed3" / "soil_packed.restart").exists()
+    # ... run again and killed once its cyclic test is about half-way ...
+    kill_when(killed, lambda: rows(killed / "cyclic_smooth" / "cyclic.txt") >= n_whole // 2)
     state = json.loads((killed / "run_state.json").read_text())
     assert "prep" in state and "smooth" not in state.get("cases", {}) and not state.get("finished")
     assert 0 < rows(killed / "cyclic_smooth" / "cyclic.txt") < n_whole
-
+    # ... and run to its end
     res = subprocess.run(command(killed), env=env(), capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     assert "continuing the interrupted main job" in res.stdout
@@ -78,5 +89,5 @@ def test_a_killed_main_job_continues_from_its_restart_point(tmp_path):
         s.pop("walls", None), s.pop("main", None)
     same = json.dumps(b, sort_keys=True, default=str).replace(str(killed), str(whole))
     assert json.dumps(a, sort_keys=True, default=str) == same, "summary.json differs beyond the folder names"
-    assert json.loads((killed / "main.json").read_text())["resumed"] == 1
+    assert json.loads((killed / "main.json").read_text())["resumed"] == 2
     assert json.loads((killed / "run_state.json").read_text())["finished"] is True

@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 
 from ..analysis import cyclic as an  # noqa: E402
 from ..analysis.summary import run_summary, scene_summary, to_json  # noqa: E402
+from ..io.readers import ReaderError  # noqa: E402
 from ..io.scene import SceneError  # noqa: E402
 from ..model.calibration import ACCURACY_FILE  # noqa: E402
 from .post import MAIN_FILE  # noqa: E402
@@ -255,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         runs = collect(a.folders, a.label)
         paths = compare(runs, Path(a.out), not a.no_figures)
-    except (SceneError, FileNotFoundError) as e:
+    except (SceneError, FileNotFoundError, ReaderError) as e:
         print(f"python3 -m soilbag compare: error: {e}", file=sys.stderr)
         return 2
     for name, path in paths.items():

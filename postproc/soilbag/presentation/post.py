@@ -25,6 +25,7 @@ from pathlib import Path
 from ..analysis import cyclic as an
 from ..analysis.prep import PrepSummary, summarize
 from ..analysis.summary import summary, to_json
+from ..io.readers import ReaderError
 from ..io.scene import SceneError
 from ..io.scene import load as load_scene
 from ..model.calibration import soil_strength
@@ -150,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.monotonic()
     try:
         paths = post(a.folder, not a.no_figures)
-    except (SceneError, FileNotFoundError) as e:
+    except (SceneError, FileNotFoundError, ReaderError) as e:
         print(f"python3 -m soilbag post: error: {e}", file=sys.stderr)
         return 2
     for name, path in paths.items():
