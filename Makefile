@@ -1,12 +1,13 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, stability, biaxial, study, clean, help.
+# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
 #            SIZE (stability cases: small or full, default small),
-#            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old").
+#            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old"),
+#            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100").
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -16,6 +17,7 @@ PYTHON ?=
 CMAKE_ARGS ?=
 RUN_ARGS ?=
 BENCH_ARGS ?=
+SOAK_ARGS ?=
 
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 export PYTHONDONTWRITEBYTECODE := 1
@@ -23,7 +25,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench stability biaxial study clean help
+.PHONY: all run test deps configure build bench soak stability biaxial study clean help
 
 all: build
 
@@ -50,6 +52,11 @@ run: build
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD) $(BENCH_ARGS)
+
+# Soak (issue 12; docs/soak.md): 20 cycles of the paper's test, lost particles, the energy balance
+# per cycle and the ranks' memory over time; SOAK_ARGS="--B 0.2 --H 0.06 --count 100" for a smaller bag
+soak: build
+	@"$(py)" bench/soak.py --build $(BUILD) --np $(NP) --out runs/soak $(SOAK_ARGS)
 
 # the stiff and extreme cases (docs/stability.md); SIZE=full for the paper's sample
 stability: build
