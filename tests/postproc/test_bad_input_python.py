@@ -96,6 +96,8 @@ OPTIONS = [
     ("stability --np 0", ["stability", "--np", "0"], "stability: error: argument --np: must be an integer >= 1, got 0"),
     ("stability --build missing", ["stability", "--build", "/no/such/build"], "--build /no/such/build: no such folder"),
     ("study --jobs 0", ["study", "run", "--jobs", "0"], "study: error: argument --jobs: must be an integer >= 1, got 0"),
+    ("study --only unknown", ["study", "report", "--only", "dt_0.3"], "--only dt_0.3: no such run in the plan (its "
+                                                                      "runs: ref, base, "),
     ("study --build missing", ["study", "run", "--build", "/no/such/build"], "--build /no/such/build: no such folder"),
 ]
 

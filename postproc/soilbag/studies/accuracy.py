@@ -330,6 +330,14 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if a.what in ("run", "all"):
         check_build(p, a.build)
+    if a.only:
+        # the names do not depend on the samples' time steps: the plan of any dt has them all
+        known = [s.name for s in plan(1e-6, a.quick)]
+        if not (a.quick or a.no_resolution):
+            known += [f"res_count{n}_seed{k}" for n, k in RESOLUTION if (n, k) != (479, 1)]
+        unknown = [n for n in a.only if n not in known]
+        if unknown:
+            p.error(f"--only {' '.join(unknown)}: no such run in the plan (its runs: {', '.join(known)})")
     build = Path(a.build).resolve()
     OUT.mkdir(parents=True, exist_ok=True)
     logfile = open(OUT / "study.log", "a")
