@@ -132,3 +132,32 @@ def test_study_pipeline(tmp_path):
           f"R^2 {d['r2']:.3f}, {d['provenance']['run_time_s']} s")
     assert 5 < d["phi_deg"] < 40
     assert d["provenance"]["disks"] == 120 and d["provenance"]["ranks"] == 1
+
+    # restart points: as if the study had been killed during its last test (its restart point
+    # not written, its table half-way), the same command keeps the first two tests and runs the
+    # third again from its start: the same results to the last digit (1 rank: deterministic)
+    state_file = tmp_path / "run_state.json"
+    state = json.loads(state_file.read_text())
+    assert sorted(state["tests"]) == ["sigma3_20kPa", "sigma3_40kPa", "sigma3_60kPa"] and state["finished"]
+    del state["tests"]["sigma3_60kPa"], state["finished"]
+    state_file.write_text(json.dumps(state))
+    table = tmp_path / "sigma3_60kPa" / "biaxial.txt"
+    whole = table.read_bytes()
+    table.write_bytes(whole[:len(whole) // 2])
+    kept = (tmp_path / "sigma3_20kPa" / "biaxial.txt").stat().st_mtime_ns
+    code = biaxial.main(["--np", "1", "--out", str(tmp_path), "--sigma3", "20e3", "40e3", "60e3", "--count", "120",
+                         "--strain", "0.01", "--inertial", "2e-3", "--strength-file", str(strength),
+                         "--set", "every=200", "stages=10", "tol=1e-4"])
+    assert code == 0
+    assert (tmp_path / "sigma3_20kPa" / "biaxial.txt").stat().st_mtime_ns == kept
+    assert table.read_bytes() == whole
+    again = json.loads(strength.read_text())
+    for key in ("phi_deg", "phi_se_deg", "c_Pa", "c_se_Pa", "peak", "critical_state"):
+        assert again[key] == d[key], key
+    # an interrupted study's folder refuses other options, naming what differs (before any work)
+    state = json.loads(state_file.read_text())
+    del state["finished"]
+    state_file.write_text(json.dumps(state))
+    with pytest.raises(SystemExit, match=r"holds an interrupted biaxial study started with other options \(count, "
+                                         r"deck_variables, inertial, sigma3 differ\)"):
+        biaxial.main(["--np", "1", "--out", str(tmp_path), "--sigma3", "20e3", "--count", "100", "--strain", "0.01"])

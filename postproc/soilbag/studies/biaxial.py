@@ -283,12 +283,22 @@ def _summary(test: dict) -> dict:
 
 def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: int, inertial: float,
               strain_max: float, window: float, build: str | None, strength_file: Path,
-              argv: list[str], deck_vars: dict[str, str] | None = None) -> int:
+              argv: list[str], deck_vars: dict[str, str] | None = None, fresh: bool = False) -> int:
+    """The tests at every confining stress and the fit.  Each finished test is a
+    restart point (<out>/run_state.json, soilbag.studies.paper.RunState): the study
+    run again with the same options after a kill keeps the finished tests and runs
+    the interrupted one again from its start."""
+    import shutil
+
     from ..io import generator as geometry
     from ..presentation.progress import Progress
     from ..io.runner import ROOT, run_deck
+    from .paper import RunState
 
     out.mkdir(parents=True, exist_ok=True)
+    state = RunState.open(out, {"np": np_ranks, "sigma3": [float(x) for x in sigma3s], "count": count, "seed": seed,
+                                "inertial": inertial, "strain_max": strain_max,
+                                "deck_variables": dict(deck_vars or {})}, fresh, kind="biaxial study")
     spec = geometry.SampleSpec(count=count)
     sample = out / "sample"
     sample.mkdir(exist_ok=True)
@@ -308,25 +318,33 @@ def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: 
                 return 0.0, f"sigma3 {s3 / 1e3:g} kPa: {'growth' if phase == 1 else 'consolidation'}"
             return eps / strain_max, f"sigma3 {s3 / 1e3:g} kPa: shear, axial strain {100 * eps:.2f} %"
 
-        progress = Progress(parse, label=f"[{k + 1}/{len(sigma3s)}] ")
-        variables = {"out": folder, "libdir": ROOT / "decks" / "lib", "data": sample / "biaxial.data",
-                     "growth": sample / "biaxial.growth", "wallfile": sample / "biaxial.walls",
-                     "sigma3": s3, "rate": f"{rate:.6g}", "strain_max": strain_max, **(deck_vars or {})}
-        res = run_deck(ROOT / DECK, folder, np=np_ranks, build=build, variables=variables, check=False,
-                       timeout=7200, on_line=progress.feed)
-        progress.close()
-        if res.returncode != 0:
-            print("\n".join(res.errors()) or res.output[-2000:], file=sys.stderr)
-            return res.returncode
-        for w in res.warnings():
-            print(w, file=sys.stderr)
+        wall = state.data.get("tests", {}).get(folder.name)
+        if wall is not None and (folder / "biaxial.txt").exists():
+            print(f"[{k + 1}/{len(sigma3s)}] sigma3 {s3 / 1e3:g} kPa: finished before (restart point), kept")
+        else:
+            if folder.exists():
+                shutil.rmtree(folder)        # a test interrupted half-way: run again from its start
+            progress = Progress(parse, label=f"[{k + 1}/{len(sigma3s)}] ")
+            variables = {"out": folder, "libdir": ROOT / "decks" / "lib", "data": sample / "biaxial.data",
+                         "growth": sample / "biaxial.growth", "wallfile": sample / "biaxial.walls",
+                         "sigma3": s3, "rate": f"{rate:.6g}", "strain_max": strain_max, **(deck_vars or {})}
+            res = run_deck(ROOT / DECK, folder, np=np_ranks, build=build, variables=variables, check=False,
+                           timeout=7200, on_line=progress.feed)
+            progress.close()
+            if res.returncode != 0:
+                print("\n".join(res.errors()) or res.output[-2000:], file=sys.stderr)
+                return res.returncode
+            for w in res.warnings():
+                print(w, file=sys.stderr)
+            wall = res.wall_time
+            state.save(tests={**state.data.get("tests", {}), folder.name: wall})
         test = analyse(folder, s3, window)
-        test.update(rate=rate, wall_time=res.wall_time,
+        test.update(rate=rate, wall_time=wall,
                     inertial=inertial_number(rate, d_mean, test["peak"].s))
         tests.append(test)
         pk = test["peak"]
         print(f"  peak sigma1 {pk.sigma1 / 1e3:.2f} kPa at eps_a {100 * pk.eps_a:.2f} %, sigma3 "
-              f"{pk.sigma3 / 1e3:.2f} kPa, phi_mob {pk.phi_mobilised:.2f} deg; {res.wall_time:.0f} s")
+              f"{pk.sigma3 / 1e3:.2f} kPa, phi_mob {pk.phi_mobilised:.2f} deg; {wall:.0f} s")
     elapsed = time.monotonic() - start
 
     fit = mohr_coulomb_fit([t["peak"].s for t in tests], [t["peak"].t for t in tests])
@@ -359,6 +377,7 @@ def run_study(out: Path, np_ranks: int, sigma3s: list[float], count: int, seed: 
     strength_file.write_text(json.dumps(strength, indent=1) + "\n")
     print(f"phi_s = {fit.phi_deg:.2f} +- {fit.phi_se_deg:.2f} deg, c_s = {fit.c:.0f} +- {fit.c_se:.0f} Pa "
           f"(R^2 {fit.r2:.4f}); critical state phi = {fit_cs.phi_deg:.2f} deg, c = {fit_cs.c:.0f} Pa")
+    state.save(finished=True)
     print(f"run time {elapsed:.0f} s\nfigure: {fig}\nresults: {out / 'results.json'}\nstrength: {strength_file}")
     return 0
 
@@ -383,6 +402,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--set", nargs="+", default=[], metavar="NAME=VALUE",
                    help="other deck variables (decks/biaxial/in.biaxial header), e.g. every=500 tol=1e-4")
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
+    p.add_argument("--fresh", action="store_true",
+                   help="start again: ignore the restart points of an interrupted study in --out")
     p.add_argument("--strength-file", type=Path, default=None,
                    help="where to write phi_s, c_s (default <out>/soil_strength.json; make biaxial: "
                         "postproc/soilbag/data/soil_strength.json)")
@@ -406,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
     out = a.out.resolve()
     return run_study(out, a.np, a.sigma3, a.count, a.seed, a.inertial, a.strain, a.window, a.build,
                      (a.strength_file or out / "soil_strength.json").resolve(), argv,
-                     dict(v.split("=", 1) for v in a.set))
+                     dict(v.split("=", 1) for v in a.set), a.fresh)
 
 
 if __name__ == "__main__":

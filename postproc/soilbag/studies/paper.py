@@ -57,41 +57,43 @@ STATE_FORMAT = "soilbag main job restart points 1"
 
 @dataclass
 class RunState:
-    """The main job's restart points, in <out>/run_state.json: the options that
-    define the results, the accepted sample and the finished cyclic cases.
-    Each save writes a temporary file and renames it over the old one, so a kill
-    in the middle of a save leaves the previous restart point intact."""
+    """The restart points of a job (the main job; the biaxial study), in
+    <out>/run_state.json: the options that define the results and the blocks
+    finished (the main job: the accepted sample and the cyclic cases).  Each save
+    writes a temporary file and renames it over the old one, so a kill in the
+    middle of a save leaves the previous restart point intact."""
     path: Path | None
     data: dict
 
     @classmethod
-    def open(cls, out: Path, options: dict, fresh: bool) -> "RunState":
+    def open(cls, out: Path, options: dict, fresh: bool, kind: str = "main job") -> "RunState":
+        fmt = f"soilbag {kind} restart points 1"
         path = out / STATE_FILE
         if path.exists() and not fresh:
             try:
                 data = json.loads(path.read_text())
             except json.JSONDecodeError as e:
                 raise SystemExit(f"{path}: not readable as JSON ({e}): remove it, or give --fresh to start again")
-            if data.get("format") != STATE_FORMAT:
-                raise SystemExit(f"{path}: not a restart point of the main job (format {data.get('format')!r}): "
+            if data.get("format") != fmt:
+                raise SystemExit(f"{path}: not a restart point of the {kind} (format {data.get('format')!r}): "
                                  "give --fresh to start again")
-            if data.get("options") != options:
+            if data.get("finished"):
+                print(f"{out}: holds a finished {kind}; running it again")
+                data = {}
+            elif data.get("options") != options:
                 diff = sorted(k for k in set(options) | set(data.get("options", {}))
                               if options.get(k) != data.get("options", {}).get(k))
-                raise SystemExit(f"{out} holds an interrupted main job started with other options ({', '.join(diff)} "
+                raise SystemExit(f"{out} holds an interrupted {kind} started with other options ({', '.join(diff)} "
                                  "differ): run it again with the same options to continue it, give --fresh to "
                                  "start again, or choose another --out")
-            if data.get("finished"):
-                print(f"{out}: a finished main job with these options; running it again (--fresh)")
-                data = {}
             else:
-                done = [k for k in ("prep",) if k in data] + list(data.get("cases", {}))
-                print(f"continuing the interrupted main job in {out} from its restart point "
+                done = [k for k in ("prep",) if k in data] + list(data.get("cases", {})) + list(data.get("tests", {}))
+                print(f"continuing the interrupted {kind} in {out} from its restart point "
                       f"({', '.join(done) if done else 'nothing finished yet'})")
                 data["resumed"] = data.get("resumed", 0) + 1
         else:
             data = {}
-        state = cls(path, data or {"format": STATE_FORMAT, "options": options})
+        state = cls(path, data or {"format": fmt, "options": options})
         state.save()
         return state
 
