@@ -25,6 +25,7 @@ from pathlib import Path
 from ..analysis import cyclic as an
 from ..analysis.prep import PrepSummary, summarize
 from ..analysis.summary import summary, to_json
+from ..io.readers import ReaderError
 from ..io.scene import SceneError
 from ..io.scene import load as load_scene
 from ..model.calibration import soil_strength
@@ -140,15 +141,18 @@ def post(folder: str | Path, with_figures: bool = True) -> dict[str, Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("folder", help="a run folder: the main job's, a cyclic test's or a preparation's")
+    from ..io.options import Parser, existing_folder
+    p = Parser(prog="python3 -m soilbag post", description=__doc__,
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folder", type=existing_folder,
+                   help="a run folder: the main job's, a cyclic test's or a preparation's")
     p.add_argument("--no-figures", action="store_true", help="tables, report and summary only")
     a = p.parse_args(argv)
     start = time.monotonic()
     try:
         paths = post(a.folder, not a.no_figures)
-    except (SceneError, FileNotFoundError) as e:
-        print(f"soilbag post: {e}", file=sys.stderr)
+    except (SceneError, FileNotFoundError, ReaderError) as e:
+        print(f"python3 -m soilbag post: error: {e}", file=sys.stderr)
         return 2
     for name, path in paths.items():
         print(f"{name + ':':<22} {path}")
@@ -157,4 +161,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from ..io.options import guarded
+    sys.exit(guarded(main, prog="python3 -m soilbag post"))
