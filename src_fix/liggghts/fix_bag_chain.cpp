@@ -74,7 +74,7 @@ enum Entry {
 /* ---------------------------------------------------------------------- */
 
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
+    : soilbag::StyleFix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
       leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false),
       three_d_(domain->dimension == 3), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
@@ -263,7 +263,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       for (int k = 0; k < 3; ++k) s[kDir3D + k] = dirs[3 * b + k];
       s[kLastLength] = lengths[b];
     }
-  comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
+  soilbag::reserve_exchange(this, lmp, kPerAtom + 1);
 
   scalar_flag = 1;
   vector_flag = 1;
@@ -527,7 +527,7 @@ void FixBagChain::check_timestep() {
     const std::string text = "Fix bag/chain " + std::string(id) + ": the time step " + fmt(dt) + " s is above " +
                              fmt(dt_warn_) + " of the stable limit " + fmt(dt_limit_) + " s of the bond springs (" +
                              dt_what_ + ")";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
 }
 
@@ -643,7 +643,7 @@ void FixBagChain::check_leaks() {
     text += std::string(news_atoms.empty() ? "" : "; ") + std::to_string(news_bonds.size()) +
             " bond(s) stretched beyond the leak limit: " + listing(news_bonds);
   if (leak_error_) fail(text);
-  if (comm->me == 0) error->warning(FLERR, ("Fix bag/chain " + std::string(id) + ": " + text).c_str());
+  if (comm->me == 0) soilbag::warning(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + text);
   for (const auto &a : news_atoms) leaked_.push_back(a.first);
   for (const auto &b : news_bonds) stretched_.push_back(b.first);
   std::sort(leaked_.begin(), leaked_.end());
@@ -724,8 +724,8 @@ void FixBagChain::rebuild_work() {
     owned += own_i + own_j;
     const int slot_i = own_i ? find_slot(i, b) : -1, slot_j = own_j ? find_slot(j, b) : -1;
     if ((own_i && slot_i < 0) || (own_j && slot_j < 0))
-      error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
-                         " has lost its state (internal error)").c_str());
+      soilbag::error_one(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
+                                     " has lost its state (internal error)");
     double r;
     if (i >= 0 && j >= 0) {
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
@@ -813,7 +813,7 @@ void FixBagChain::bond_loop(double dt) {
   if (last > 0 && (atom->x[last] != x + 3 * last || atom->v[last] != v + 3 * last ||
                    atom->omega[last] != omega + 3 * last || atom->f[last] != f + 3 * last ||
                    atom->torque[last] != torque + 3 * last))
-    error->one(FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
+    soilbag::error_one(lmp, FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
   // Local copies: the loop's stores (forces, state, work) cannot alias them, so
   // the compiler keeps the law in registers instead of reloading it per bond.
@@ -1292,7 +1292,7 @@ void FixBagChain::post_create() {
   if (!other.empty() && comm->me == 0) {
     const std::string text = std::string("Fix bag/chain ") + id + ": the restart file holds the state of a fix " +
                              other + " with this ID, not of a fix bag/chain; that state is not restored";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
   const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
   if (ids.empty()) return;

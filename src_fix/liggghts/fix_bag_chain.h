@@ -20,10 +20,11 @@ FixStyle(bag/chain,FixBagChain)
 #include "fix.h"
 #include "parallel_bond.h"
 #include "soilbag_interactions.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixBagChain : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
+class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
  public:
   FixBagChain(class LAMMPS *, int, char **);
   ~FixBagChain() override;

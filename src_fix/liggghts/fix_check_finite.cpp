@@ -72,7 +72,7 @@ std::string vec(const double *v) {
 /* ---------------------------------------------------------------------- */
 
 FixCheckFinite::FixCheckFinite(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), all_atoms_(igroup == 0), spin_(atom->omega_flag && atom->torque_flag) {
+    : soilbag::StyleFix(lmp, narg, arg), all_atoms_(igroup == 0), spin_(atom->omega_flag && atom->torque_flag) {
   if (narg > 3)
     soilbag::StyleArgs(lmp, "Fix", kStyle, id)
         .fail(std::string("takes no arguments after the style name ('fix ID group check/finite'), got '") + arg[3] +
@@ -105,7 +105,7 @@ void FixCheckFinite::init() {
   const std::string text = std::string("Fix ") + kStyle + " " + id + ": the restart file holds the state of " + lost +
                            ", and no fix of that style and ID is defined at this first run: that state is not "
                            "continued (define the fix with the same ID before the first run to continue it)";
-  error->warning(FLERR, text.c_str());
+  soilbag::warning(lmp, FLERR, text);
 }
 
 void FixCheckFinite::setup_pre_exchange() {

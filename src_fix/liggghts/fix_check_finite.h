@@ -17,10 +17,11 @@ FixStyle(check/finite,FixCheckFinite)
 #include <vector>
 
 #include "fix.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixCheckFinite : public Fix {
+class FixCheckFinite : public soilbag::StyleFix {
  public:
   FixCheckFinite(class LAMMPS *, int, char **);
   int setmask() override;

@@ -124,7 +124,7 @@ void sweep_2d(const Sweep2D &a, soilbag::core::DampingSums &trans, soilbag::core
 /* ---------------------------------------------------------------------- */
 
 FixDampingCundall::FixDampingCundall(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), gamma_lin_(0.0), gamma_ang_(0.0), scale_var_index_(-1), nmax_(0),
+    : soilbag::StyleFix(lmp, narg, arg), gamma_lin_(0.0), gamma_ang_(0.0), scale_var_index_(-1), nmax_(0),
       atom_scale_(nullptr), track_energy_(true), order_warned_(false) {
   dissipated_[0] = dissipated_[1] = pending_[0] = pending_[1] = 0.0;
 
@@ -263,7 +263,7 @@ void FixDampingCundall::check_fix_order() {
     const std::string text = std::string("Fix damping/cundall ") + id + ": fix(es) " + later +
                              " come after it and may add force that is not damped; define fix "
                              "damping/cundall after all force-producing fixes";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
 }
 
@@ -293,7 +293,7 @@ void FixDampingCundall::damp(bool in_setup) {
   const double *v = atom->v[0], *omega = atom->omega[0];
   if (atom->f[nlocal - 1] != f + 3 * (nlocal - 1) || atom->torque[nlocal - 1] != torque + 3 * (nlocal - 1) ||
       atom->v[nlocal - 1] != v + 3 * (nlocal - 1) || atom->omega[nlocal - 1] != omega + 3 * (nlocal - 1))
-    error->one(FLERR, "Fix damping/cundall: per-atom arrays are not contiguous (engine layout changed)");
+    soilbag::error_one(lmp, FLERR, "Fix damping/cundall: per-atom arrays are not contiguous (engine layout changed)");
   const double *rmass = atom->rmass, *radius = atom->radius;
   const int *mask = atom->mask, *type = atom->type;
   const double dt = update->dt;
@@ -463,7 +463,7 @@ void FixDampingCundall::post_create() {
     text += "the restart file holds the dissipated energy of fix damping/cundall " + soilbag::quoted_list(ids) +
             ", none for '" + id + "'; ";
   text += "f_" + std::string(id) + " counts the dissipated energy from zero (use the same fix ID to continue it)";
-  error->warning(FLERR, text.c_str());
+  soilbag::warning(lmp, FLERR, text);
 }
 
 double FixDampingCundall::memory_usage() { return static_cast<double>(nmax_) * sizeof(double); }

@@ -15,10 +15,11 @@ FixStyle(damping/cundall,FixDampingCundall)
 #include <vector>
 
 #include "fix.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixDampingCundall : public Fix {
+class FixDampingCundall : public soilbag::StyleFix {
  public:
   FixDampingCundall(class LAMMPS *, int, char **);
   ~FixDampingCundall();

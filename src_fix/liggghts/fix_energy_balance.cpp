@@ -61,7 +61,7 @@ double walls_hash(const std::vector<std::string> &ids) {
 }  // namespace
 
 FixEnergyBalance::FixEnergyBalance(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), ntypes_(0), per_mass_damping_(true), state_step_(-1), state_count_(-1),
+    : soilbag::StyleFix(lmp, narg, arg), ntypes_(0), per_mass_damping_(true), state_step_(-1), state_count_(-1),
       force_count_(0) {
   for (double &a : acc_) a = 0.0;
   for (double &s : state_) s = 0.0;
@@ -122,7 +122,7 @@ void FixEnergyBalance::init() {
           const std::string text = std::string("Fix ") + kStyle + " " + id + ": wall '" + w +
                                    "' damps or has friction for atom type " + std::to_string(t) +
                                    "; what it dissipates is not booked (the balance misses it)";
-          error->warning(FLERR, text.c_str());
+          soilbag::warning(lmp, FLERR, text);
           break;
         }
       }
@@ -379,7 +379,7 @@ void FixEnergyBalance::restart(char *buf) {
       const std::string text = std::string("Fix ") + kStyle + " " + id + ": the restart file's wall work was " +
                                "booked for other walls than this fix's; the wall work (f_" + id +
                                "[7]) counts from zero, the dissipation terms continue";
-      error->warning(FLERR, text.c_str());
+      soilbag::warning(lmp, FLERR, text);
     }
   }
 }
@@ -398,5 +398,5 @@ void FixEnergyBalance::post_create() {
             ", none for '" + id + "'; ";
   text += "the dissipation and wall work terms of f_" + std::string(id) +
           " count from zero (use the same fix ID to continue them)";
-  error->warning(FLERR, text.c_str());
+  soilbag::warning(lmp, FLERR, text);
 }

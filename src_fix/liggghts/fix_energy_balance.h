@@ -20,12 +20,13 @@ FixStyle(energy/balance,FixEnergyBalance)
 
 #include "contact_energy.h"
 #include "fix.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
 class FixWallServo;
 
-class FixEnergyBalance : public Fix {
+class FixEnergyBalance : public soilbag::StyleFix {
  public:
   FixEnergyBalance(class LAMMPS *, int, char **);
   ~FixEnergyBalance() override;

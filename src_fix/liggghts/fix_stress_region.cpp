@@ -1,18 +1,16 @@
 /* fix stress/region: Love-Weber average stress in measurement domains (paper Eq. 17).
 
-   Where the contact forces come from.  LIGGGHTS 3.8's granular pair style keeps
-   no per-contact forces.  Its `compute pair/gran/local` mechanism re-runs the
-   pair's force loop without applying forces or updating the contact history
-   (PairGran::compute_pgl) and hands every contact to a registered
-   ComputePairGranLocal through the virtual add_pair().  This fix registers its
-   own small ComputePairGranLocal subclass (PairContactSink) just for that pass
-   and runs the pass from post_force() on sampling steps only: positions,
-   velocities and contact history are then exactly those the step's force
-   computation used, so the forces are those applied (stock `compute
-   pair/gran/local` runs at the end of the step, after the velocity update, so
-   its velocity-dependent damping forces differ).  One more pair loop per
-   sample, over the atoms near a domain, is most of the cost; on other steps
-   post_force() returns at once.
+   Where the contact forces come from.  Neither engine keeps per-contact
+   forces.  The fix runs one more pass over the pair style's contacts
+   (soilbag::PairContactPass, pair_contacts.h: LIGGGHTS re-runs the granular
+   pair's force loop through its compute pair/gran/local mechanism, LAMMPS
+   calls the pair style's single() over its neighbour list), from post_force()
+   on sampling steps only: positions, velocities and contact history are then
+   exactly those the step's force computation used, so the forces are those
+   applied (stock `compute pair/gran/local` runs at the end of the step, after
+   the velocity update, so its velocity-dependent damping forces differ).  One
+   more pair loop per sample, over the atoms near a domain, is most of the
+   cost; on other steps post_force() returns at once.
    Regions that move by a translation (`region ... move v_x v_y v_z`, no
    rotation, fixed shape) keep their shape: on each sample the fix reads the
    region's current displacement and tests points in the region's own frame
@@ -40,7 +38,6 @@
 
 #include "atom.h"
 #include "comm.h"
-#include "compute_pair_gran_local.h"
 #include "domain.h"
 #include "error.h"
 #include "force.h"
@@ -49,7 +46,6 @@
 #include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
-#include "pair_gran.h"
 #include "region.h"
 #include "soilbag_interactions.h"
 #include "style_args.h"
@@ -60,52 +56,7 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 namespace core = soilbag::core;
 
-namespace LAMMPS_NS {
-
-// Receives the contacts of PairGran::compute_pgl().  Registered with the pair
-// only for the duration of one pass (the pair accepts one such receiver; a
-// user's own compute pair/gran/local is unregistered meanwhile and restored).
-class PairContactSink : public ComputePairGranLocal {
- public:
-  PairContactSink(LAMMPS *lmp, int &iarg, int narg, char **arg, FixStressRegion *owner)
-      : ComputePairGranLocal(lmp, iarg, narg, arg), owner_(owner) {}
-  void add_pair(int i, int j, double fx, double fy, double fz, double, double, double, double *,
-                const double *) override {
-    owner_->add_pair_contact(i, j, fx, fy, fz);
-  }
-  void pair_finalize() override {}
-
- private:
-  FixStressRegion *owner_;
-};
-
-}  // namespace LAMMPS_NS
-
 namespace {
-
-// LIGGGHTS 3.8 keeps a region's displacement and its move/rotate flags private
-// (LAMMPS has them public).  The standard rule that an explicit instantiation
-// may name private members ([temp.spec.general]/6 in C++20) reads them without
-// editing the engine's headers, as src_fix/driver/engine_access.h does for the
-// style registry; only this file does it, and only to read.
-struct RegionMoveTag { using type = int Region::*; friend type member(RegionMoveTag); };
-struct RegionRotateTag { using type = int Region::*; friend type member(RegionRotateTag); };
-struct RegionDxTag { using type = double Region::*; friend type member(RegionDxTag); };
-struct RegionDyTag { using type = double Region::*; friend type member(RegionDyTag); };
-struct RegionDzTag { using type = double Region::*; friend type member(RegionDzTag); };
-template <typename Tag, typename Tag::type Member>
-struct ExposeRegion { friend typename Tag::type member(Tag) { return Member; } };
-template struct ExposeRegion<RegionMoveTag, &Region::moveflag>;
-template struct ExposeRegion<RegionRotateTag, &Region::rotateflag>;
-template struct ExposeRegion<RegionDxTag, &Region::dx>;
-template struct ExposeRegion<RegionDyTag, &Region::dy>;
-template struct ExposeRegion<RegionDzTag, &Region::dz>;
-
-// A region that only translates: moving, not rotating (union and intersect
-// regions cannot move themselves; their dynamic_check() tells a moving part).
-bool translates_only(Region *r) {
-  return r->dynamic_check() && r->*member(RegionMoveTag{}) && !(r->*member(RegionRotateTag{}));
-}
 
 const char *const kKeywords[] = {"rule", "average", "pair", "walls", "bonds", "volume", "reference"};
 
@@ -124,10 +75,10 @@ using soilbag::number_text;  // %g, NaN as "nan"
 /* ---------------------------------------------------------------------- */
 
 FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), rule_(core::StraddleRule::kContactPoint), period_(0), sample_every_(0),
+    : soilbag::StyleFix(lmp, narg, arg), rule_(core::StraddleRule::kContactPoint), period_(0), sample_every_(0),
       repeat_(1), use_pair_(true), use_walls_(true), use_bonds_(true), reference_(false), scheduled_(false),
       next_output_(0),
-      next_sample_(0), ncols_(0), pair_(nullptr), sink_(nullptr) {
+      next_sample_(0), ncols_(0) {
   const soilbag::StyleArgs args(lmp, "Fix", "stress/region", id);
   if (narg < 5)
     fail("expected 'fix ID group stress/region N region-ID [region-ID ...] [keyword value ...]', got " +
@@ -243,7 +194,7 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
   dynamic_group_allow = 1;
 }
 
-FixStressRegion::~FixStressRegion() { delete sink_; }
+FixStressRegion::~FixStressRegion() = default;
 
 int FixStressRegion::setmask() { return POST_FORCE; }
 
@@ -278,28 +229,9 @@ void FixStressRegion::init() {
     }
   }
 
-  pair_ = nullptr;
-  if (use_pair_) {
-    pair_ = force->pair ? dynamic_cast<PairGran *>(force->pair) : nullptr;
-    if (!pair_)
-      fail(std::string("'pair yes' needs pair_style gran, found '") + (force->pair_style ? force->pair_style : "none") +
-           "'; use 'pair no' to count only walls and bonds");
-    if (!sink_) {
-      // The base class refuses to be created after the first run (a check for
-      // its neighbour-list request, which the sink never makes): create it as
-      // if at step 0.
-      std::string sid = std::string(id) + "_pair_contacts";
-      for (char &c : sid)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      char *cargs[3] = {const_cast<char *>(sid.c_str()), const_cast<char *>("all"),
-                        const_cast<char *>("pair/gran/local")};
-      int carg = 3;
-      const bigint step = update->ntimestep;
-      update->ntimestep = 0;
-      sink_ = new PairContactSink(lmp, carg, 3, cargs, this);
-      update->ntimestep = step;
-    }
-  }
+  if (!use_pair_) pair_.reset();
+  else if (!pair_ || !pair_->current())
+    pair_ = soilbag::PairContactPass::create(lmp, soilbag::StyleArgs(lmp, "Fix", "stress/region", id), id);
 
   // Interaction sources (the package's walls and bonds).  They report the
   // interactions of their last force computation, so this fix, which reads
@@ -317,7 +249,7 @@ void FixStressRegion::init() {
     const std::string text = std::string("Fix stress/region ") + id + ": fix(es) " + late +
                              " come after it, so it would read their interactions of the previous step; define "
                              "fix stress/region after the fixes that produce wall and bond forces";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
 
   // A window in progress continues into the next run; a schedule that this
@@ -357,7 +289,7 @@ void FixStressRegion::classify(Domain &d) {
   const bool two_d = domain->dimension == 2;
   d.known_shape = false;
   // (a variable radius leaves the extents at the initial one: not a bound)
-  d.moves = translates_only(r);
+  d.moves = soilbag::region_translates_only(r);
   d.prefilter = r->bboxflag && r->interior && !r->varshape && (!r->dynamic_check() || d.moves);
   if (!d.moves) d.shift[0] = d.shift[1] = d.shift[2] = 0.0;
   if (!d.prefilter) return;
@@ -537,9 +469,7 @@ bool FixStressRegion::near_domain(const Domain &d, const double *p, double margi
 void FixStressRegion::follow(Domain &d) {
   Region *r = d.region;
   r->match(0.0, 0.0, 0.0);
-  d.shift[0] = r->*member(RegionDxTag{});
-  d.shift[1] = r->*member(RegionDyTag{});
-  d.shift[2] = r->*member(RegionDzTag{});
+  soilbag::region_displacement(r, d.shift);
   classify(d);
 }
 
@@ -582,7 +512,7 @@ void FixStressRegion::sample() {
   double rmax = 0.0;
   for (int i = 0; i < nall; ++i)
     if (mask[i] & groupbit) rmax = std::max(rmax, radius[i]);
-  const double m = 2.0 * rmax * std::max(1.0, neighbor->contactDistanceFactor);
+  const double m = 2.0 * rmax * std::max(1.0, soilbag::contact_distance_factor(lmp));
   for (int i = 0; i < nall; ++i) {
     std::uint64_t bits = 0, close = 0;
     if (mask[i] & groupbit) {
@@ -631,7 +561,7 @@ void FixStressRegion::sample() {
 // list's order, so the contacts counted come in the same order as in the
 // full loop (the sums are the same to the last bit).
 void FixStressRegion::pair_pass() {
-  NeighList *list = pair_->list;
+  NeighList *list = pair_->list();
   int *const all = list->ilist;
   const int inum = list->inum;
   bool subset = !reference_;
@@ -642,22 +572,8 @@ void FixStressRegion::pair_pass() {
       if (near_[all[ii]]) subset_.push_back(all[ii]);
     subset = static_cast<int>(subset_.size()) < inum;
   }
-  ComputePairGranLocal *theirs = pair_->cpl();
-  if (theirs) pair_->unregister_compute_pair_local(theirs);
-  int dnum = 0;
-  pair_->register_compute_pair_local(sink_, dnum);
-  const int evflag = pair_->evflag, vflag_fdotr = pair_->vflag_fdotr;
-  if (subset) {
-    list->ilist = subset_.data();
-    list->inum = static_cast<int>(subset_.size());
-  }
-  pair_->compute_pgl(0, 0);
-  list->ilist = all;
-  list->inum = inum;
-  pair_->evflag = evflag;
-  pair_->vflag_fdotr = vflag_fdotr;
-  pair_->unregister_compute_pair_local(sink_);
-  if (theirs) pair_->register_compute_pair_local(theirs, dnum);
+  if (subset) pair_->run(subset_.data(), static_cast<int>(subset_.size()), this);
+  else pair_->run(all, inum, this);
 }
 
 void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, double fz) {
@@ -676,7 +592,7 @@ void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, doubl
   const double ri = atom->radius[i], rj = atom->radius[j];
   const double d[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
   const double dist = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-  // Contact point in the middle of the overlap, where LIGGGHTS applies the
+  // Contact point in the middle of the overlap, where both engines apply the
   // tangential force (lever arm r_i - delta/2).
   const double arm = dist > 0.0 ? (ri - 0.5 * (ri + rj - dist)) / dist : 0.0;
   const double xc[3] = {xi[0] - arm * d[0], xi[1] - arm * d[1], xi[2] - arm * d[2]};

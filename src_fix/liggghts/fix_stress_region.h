@@ -1,6 +1,6 @@
 /* fix stress/region: Love-Weber average stress, fabric, coordination number and
    solid fraction of the particles of a group in one or more LIGGGHTS regions
-   (paper Eq. 17), for LIGGGHTS 3.8.  Part of the soilbag package; the physics
+   (paper Eq. 17), for LIGGGHTS 3.8 and LAMMPS.  Part of the soilbag package; the physics
    lives in src_fix/core/love_weber.h and src_fix/core/region_geometry.h.
    Drops into a LIGGGHTS src/ tree unchanged (with core/ on the include path). */
 
@@ -14,18 +14,21 @@ FixStyle(stress/region,FixStressRegion)
 #define SOILBAG_FIX_STRESS_REGION_H
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "fix.h"
 #include "love_weber.h"
+#include "pair_contacts.h"
 #include "region_geometry.h"
+#include "soilbag_engine.h"
 
 namespace soilbag { class InteractionSource; }
 
 namespace LAMMPS_NS {
 
-class FixStressRegion : public Fix {
+class FixStressRegion : public soilbag::StyleFix, public soilbag::PairContactReceiver {
  public:
   FixStressRegion(class LAMMPS *, int, char **);
   ~FixStressRegion();
@@ -39,7 +42,7 @@ class FixStressRegion : public Fix {
   /// One particle-particle contact of the pair style's force pass (i owned,
   /// j owned or ghost; f = force on i from j).  Called by the pass that
   /// sample() starts; not for other use.
-  void add_pair_contact(int i, int j, double fx, double fy, double fz);
+  void add_pair_contact(int i, int j, double fx, double fy, double fz) override;
 
  private:
   struct Domain {
@@ -71,8 +74,7 @@ class FixStressRegion : public Fix {
   int ncols_;
   std::vector<double> output_;          // rows: domains, columns: core::columns()
 
-  class PairGran *pair_;
-  class PairContactSink *sink_;
+  std::unique_ptr<soilbag::PairContactPass> pair_;  // the pair style's contact pass ('pair yes')
   std::vector<soilbag::InteractionSource *> sources_;
   std::vector<std::uint64_t> inside_;   // per local+ghost atom: bit k = centre inside domain k
   std::vector<std::uint64_t> near_;     // per local+ghost atom of the group: bit k = centre near domain k

@@ -2,9 +2,11 @@
 
    Every particle of the group gets two Gershgorin rows (translation: its mass;
    rotation: its moment of inertia, as fix nve/sphere) to which every spring on
-   it adds its block norms (core/timestep.h): the granular pair contacts of
-   `pair_style gran model hooke/stiffness` (kn, kt per type pair; the tangential
-   spring acts at the contact point, so it couples translation and rotation),
+   it adds its block norms (core/timestep.h): the granular pair contacts
+   (LIGGGHTS: `pair_style gran model hooke/stiffness`, LAMMPS: `pair_style
+   granular` with model hooke; kn, kt per type pair, pair_contacts.h; the
+   tangential spring acts at the contact point, so it couples translation and
+   rotation),
    and whatever the package's styles report through soilbag::StiffnessSource
    (fix wall/servo: its plate contacts; fix bag/chain: the parallel bonds,
    translation and rotation).  Contacts count when their gap is below `reach`
@@ -33,13 +35,11 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
-#include "fix_property_global.h"
 #include "force.h"
 #include "modify.h"
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "pair.h"
-#include "pair_gran.h"
 #include "soilbag_interactions.h"
 #include "style_args.h"
 #include "update.h"
@@ -72,8 +72,8 @@ double floor3(double x) {
 /* ---------------------------------------------------------------------- */
 
 FixTimestepCritical::FixTimestepCritical(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), fraction_(0.0), reset_(kEveryRun), set_once_(false), warn_(0.8), stop_(true), reach_(-1.0), every_(1000),
-      have_pair_(false), tangential_spring_(false), absolute_damping_(false), ntypes_(atom->ntypes),
+    : soilbag::StyleFix(lmp, narg, arg), fraction_(0.0), reset_(kEveryRun), set_once_(false), warn_(0.8), stop_(true), reach_(-1.0), every_(1000),
+      have_pair_(false),
       dt_crit_(INFINITY), damping_factor_(1.0), atom_(0), partner_(0), dof_(0), kind_(0), warned_(false), reported_(false) {
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
   // one scene, one time step: a second fix would set or judge it by its own group
@@ -170,55 +170,14 @@ void FixTimestepCritical::init() {
   if (reach_ > neighbor->skin)
     fail("keyword 'reach' " + fmt(reach_) + " is larger than the neighbor skin " + fmt(neighbor->skin) +
          ": the neighbor list does not hold pairs that far apart (raise the skin or lower 'reach')");
-  ntypes_ = atom->ntypes;
   have_pair_ = false;
   if (force->pair) {
-    PairGran *pg = dynamic_cast<PairGran *>(force->pair);
-    if (!pg)
-      fail(std::string("pair style '") + force->pair_style +
-           "' is not supported: the estimate knows the granular pair styles (pair_style gran) only");
-    if (!pg->contact_match("normal", "hooke/stiffness"))
-      fail("pair_style gran: only 'model hooke/stiffness' is supported (linear springs kn, kt per type pair)");
-    tangential_spring_ = pg->contact_match("tangential", "history");
-    if (comm->me == 0) {
-      if (!pg->contact_match("rolling_friction", "off"))
-        error->warning(FLERR, ("Fix timestep/critical " + std::string(id) +
-                               ": the rolling friction model's springs are not included in the estimate").c_str());
-      if (!pg->contact_match("cohesion", "off"))
-        error->warning(FLERR, ("Fix timestep/critical " + std::string(id) +
-                               ": the cohesion model's forces are not included in the estimate").c_str());
-    }
-    // absolute dashpots when the deck defines them (pair_style gran ... absolute_damping on)
-    absolute_damping_ = modify->find_fix_property("gamman_abs", "property/global", "peratomtypepair", ntypes_,
-                                                  ntypes_, kStyle, false) != nullptr;
-    const std::string gn = absolute_damping_ ? "gamman_abs" : "gamman", gt = absolute_damping_ ? "gammat_abs" : "gammat";
-    auto table = [&](const std::string &name, bool required, std::vector<double> &out) {
-      out.assign((ntypes_ + 1) * (ntypes_ + 1), 0.0);
-      Fix *f = modify->find_fix_property(name.c_str(), "property/global", "peratomtypepair", ntypes_, ntypes_, kStyle,
-                                         false);
-      auto *p = dynamic_cast<FixPropertyGlobal *>(f);
-      if (!p) {
-        if (required)
-          fail("pair_style gran model hooke/stiffness needs 'fix property/global " + name +
-               " peratomtypepair " + std::to_string(ntypes_) + " ...', not found");
-        return;
-      }
-      for (int i = 1; i <= ntypes_; ++i)
-        for (int j = 1; j <= ntypes_; ++j) {
-          const double v = p->compute_array(i - 1, j - 1);
-          if (!(std::isfinite(v) && v >= 0.0))
-            fail("fix property/global " + name + " holds " + soilbag::number_text(v) + " for types " +
-                 std::to_string(i) + "-" + std::to_string(j) + " (must be a finite number >= 0)");
-          out[i * (ntypes_ + 1) + j] = v;
-        }
-    };
-    table("kn", true, kn_);
-    table("kt", tangential_spring_, kt_);
-    if (!tangential_spring_) std::fill(kt_.begin(), kt_.end(), 0.0);
-    table(gn, false, gn_);
-    table(gt, false, gt_);
-    for (double &k : kn_) k /= force->nktv2p;
-    for (double &k : kt_) k /= force->nktv2p;
+    std::vector<std::string> ignored;
+    law_ = soilbag::read_pair_contact_law(lmp, soilbag::StyleArgs(lmp, "Fix", kStyle, id), ignored);
+    if (comm->me == 0)
+      for (const std::string &what : ignored)
+        soilbag::warning(lmp, FLERR, "Fix timestep/critical " + std::string(id) + ": " + what +
+                                     " are not included in the estimate");
     have_pair_ = true;
   }
   if (comm->me == 0) {
@@ -228,8 +187,8 @@ void FixTimestepCritical::init() {
         missed += std::string(missed.empty() ? "" : ", ") + "fix " + modify->fix[k]->style + " " + modify->fix[k]->id;
     if (force->bond) missed += std::string(missed.empty() ? "" : ", ") + "bond_style " + force->bond_style;
     if (!missed.empty())
-      error->warning(FLERR, ("Fix timestep/critical " + std::string(id) + ": the springs of " + missed +
-                             " are not included in the estimate").c_str());
+      soilbag::warning(lmp, FLERR, "Fix timestep/critical " + std::string(id) + ": the springs of " + missed +
+                                   " are not included in the estimate");
   }
   int bad = 0, any = 0;
   for (int i = 0; i < atom->nlocal; ++i)
@@ -274,12 +233,11 @@ void FixTimestepCritical::add_pair_contacts(std::vector<core::ParticleRows> &row
       const double dx = x[j][0] - x[i][0], dy = x[j][1] - x[i][1], dz = x[j][2] - x[i][2];
       const double gap = std::sqrt(dx * dx + dy * dy + dz * dz) - radius[i] - radius[j];
       if (!(gap < reach)) continue;
-      const int ti = type[i], tj = type[j];
-      const double kn = law(kn_, ti, tj), kt = law(kt_, ti, tj);
+      const soilbag::PairLawEntry &law = law_.of(type[i], type[j]);
+      const double kn = law.kn, kt = law.kt;
       if (!(kn > 0.0 || kt > 0.0)) continue;
       const double mi = rmass[i], mj = rmass[j], meff = mi * mj / (mi + mj);
-      const double cn = absolute_damping_ ? law(gn_, ti, tj) : meff * law(gn_, ti, tj);
-      const double ct = absolute_damping_ ? law(gt_, ti, tj) : meff * law(gt_, ti, tj);
+      const double cn = law.normal_dashpot(meff), ct = law.tangential_dashpot(meff);
       // the contact point lies within the overlap: lever arms at most the radii
       const core::LinkBlocks k = core::link_blocks(kn, kt, radius[i], radius[j]);
       const core::LinkBlocks d = core::link_blocks(cn, ct, radius[i], radius[j]);
@@ -410,13 +368,13 @@ void FixTimestepCritical::judge_and_set(bool in_setup) {
                             " (step " + std::to_string(static_cast<long>(update->ntimestep)) +
                             "); reduce the time step or use 'fraction'";
     if (stop_) fail(msg);
-    if (!warned_ && comm->me == 0) error->warning(FLERR, ("Fix timestep/critical " + std::string(id) + ": " + msg).c_str());
+    if (!warned_ && comm->me == 0) soilbag::warning(lmp, FLERR, "Fix timestep/critical " + std::string(id) + ": " + msg);
     warned_ = true;
   } else if (v == core::TimestepVerdict::kWarn && !warned_) {
     if (comm->me == 0)
-      error->warning(FLERR, ("Fix timestep/critical " + std::string(id) + ": the time step " + fmt(dt) +
-                             " s is above " + fmt(warn_) + " of the " + limit + " (step " +
-                             std::to_string(static_cast<long>(update->ntimestep)) + ")").c_str());
+      soilbag::warning(lmp, FLERR, "Fix timestep/critical " + std::string(id) + ": the time step " + fmt(dt) +
+                                   " s is above " + fmt(warn_) + " of the " + limit + " (step " +
+                                   std::to_string(static_cast<long>(update->ntimestep)) + ")");
     warned_ = true;
   }
 }

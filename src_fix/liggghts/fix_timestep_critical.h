@@ -3,8 +3,9 @@
    with the particles' real masses and moments of inertia; optionally chooses
    the time step as a fraction of it; warns above a safety fraction and stops
    above the stable limit, naming the spring that sets it.  Part of the soilbag
-   package; the estimate lives in src_fix/core/timestep.h.  Drops into a
-   LIGGGHTS src/ tree unchanged (with core/ on the include path). */
+   package; the estimate lives in src_fix/core/timestep.h, the pair style's
+   law comes through pair_contacts.h.  Drops into a LIGGGHTS src/ tree
+   unchanged (with core/ on the include path). */
 
 #ifdef FIX_CLASS
 
@@ -19,11 +20,13 @@ FixStyle(timestep/critical,FixTimestepCritical)
 #include <vector>
 
 #include "fix.h"
+#include "pair_contacts.h"
 #include "timestep.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixTimestepCritical : public Fix {
+class FixTimestepCritical : public soilbag::StyleFix {
  public:
   FixTimestepCritical(class LAMMPS *, int, char **);
   int setmask() override;
@@ -45,10 +48,7 @@ class FixTimestepCritical : public Fix {
 
   // the pair style's contact law, per type pair (1-based), read in init()
   bool have_pair_;
-  bool tangential_spring_;          // tangential history: kt acts (no_history: only its dashpot)
-  bool absolute_damping_;           // gamman_abs / gammat_abs: dashpot coefficients, not per mass
-  std::vector<double> kn_, kt_, gn_, gt_;
-  int ntypes_;
+  soilbag::PairContactLaw law_;
 
   // last estimate
   double dt_crit_, damping_factor_;
@@ -62,7 +62,6 @@ class FixTimestepCritical : public Fix {
   void estimate();
   void judge_and_set(bool in_setup);
   void set_timestep(double dt);
-  double law(const std::vector<double> &v, int ti, int tj) const { return v[ti * (ntypes_ + 1) + tj]; }
   void add_pair_contacts(std::vector<soilbag::core::ParticleRows> &rows, double reach,
                          soilbag::core::SpringCounts &counts);
   std::string label(int index, bool rotation, const soilbag::core::SpringRef &ref) const;

@@ -76,7 +76,7 @@ bool is_program_keyword(const char *s) {
 /* ---------------------------------------------------------------------- */
 
 FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), axis_(1), side_(1.0), pos_(0.0), vel_(0.0), vel_step_(-1), motion_(kFixed),
+    : soilbag::StyleFix(lmp, narg, arg), axis_(1), side_(1.0), pos_(0.0), vel_(0.0), vel_step_(-1), motion_(kFixed),
       var_index_(-1), approach_set_(false), area_(0.0), area_from_box_(true),
       lever_rule_(core::LeverArm::kWallPlane), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
       force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0),
@@ -307,7 +307,7 @@ void FixWallServo::init() {
         const std::string text = std::string("Fix wall/servo ") + id + ": mu " + number_text(law_[t].mu) +
                                  " for type " + std::to_string(t) +
                                  " has no effect with kt 0 (no tangential spring, no friction)";
-        error->warning(FLERR, text.c_str());
+        soilbag::warning(lmp, FLERR, text);
       }
   }
 }
@@ -369,7 +369,7 @@ void FixWallServo::check_timestep() {
   if (verdict == core::TimestepVerdict::kWarn && comm->me == 0) {
     const std::string text = std::string("Fix wall/servo ") + id + ": time step " + number_text(dt) +
                              " is above half the stable limit " + number_text(lim.dt) + " of the " + lim.what;
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
 }
 
@@ -684,14 +684,14 @@ void FixWallServo::restart(char *buf) {
                                (side_ > 0 ? "above" : "below") + ": nothing is restored (the wall starts at " +
                                number_text(pos_) + " from its command, at rest, the load program from its start, " +
                                "no tangential contact history)";
-      error->warning(FLERR, text.c_str());
+      soilbag::warning(lmp, FLERR, text);
     }
     return;
   }
   if (motion_ == kFixed && motion == kFixed && list[3] != pos_ && comm->me == 0) {
     const std::string text = std::string("Fix wall/servo ") + id + ": the wall continues at the restart file's " +
                              "position " + number_text(list[3]) + ", not at its command's " + number_text(pos_);
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
   pos_ = list[3];
   if (motion != motion_) {
@@ -701,7 +701,7 @@ void FixWallServo::restart(char *buf) {
                                "': the position " + number_text(pos_) + " and the tangential contact histories " +
                                "continue; the wall's velocity, the servo's last target and the load program's " +
                                "state are reset";
-      error->warning(FLERR, text.c_str());
+      soilbag::warning(lmp, FLERR, text);
     }
     return;
   }
@@ -731,7 +731,7 @@ void FixWallServo::post_create() {
   text += "this wall starts from its command (at " + number_text(pos_) +
           ", at rest, the load program from its start, no tangential contact history; use the ID of the "
           "restart file's wall to continue it)";
-  error->warning(FLERR, text.c_str());
+  soilbag::warning(lmp, FLERR, text);
 }
 
 void FixWallServo::grow_arrays(int nmax) {

@@ -20,10 +20,11 @@ FixStyle(wall/servo,FixWallServo)
 #include "servo_controller.h"
 #include "soilbag_interactions.h"
 #include "wall_contact.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixWallServo : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
+class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
  public:
   FixWallServo(class LAMMPS *, int, char **);
   ~FixWallServo();

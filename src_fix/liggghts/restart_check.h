@@ -1,13 +1,15 @@
 // What a style of the package can learn about the restart file being read, and
 // the bounds of the records the engine hands it.
 //
-// LIGGGHTS 3.8's read_restart keeps the file's fix records (ID, style, global
-// state, per-atom index) in Modify until the first run's Modify::init();
-// Modify::add_fix() then gives a new fix the records that match its ID and
-// style (Fix::restart(), unpack_restart()), sets Fix::recent_restart, and calls
-// Fix::post_create().  So in post_create() a fix can tell whether it was
-// restored, and whether the file held state of its style under other IDs only
-// (state that nothing will continue: an ID typo, a renamed fix).
+// Both engines keep the file's fix records (ID, style, global state, per-atom
+// index) in Modify from read_restart until the first run's Modify::init().
+// LIGGGHTS 3.8's Modify::add_fix() gives a new fix the records that match its
+// ID and style (Fix::restart(), unpack_restart()), sets Fix::recent_restart,
+// and calls Fix::post_create(); the LAMMPS side of the engine layer gives the
+// styles the same hook and flag (src_fix/lammps/engine_lammps.h).  So in
+// post_create() a fix can tell whether it was restored, and whether the file
+// held state of its style under other IDs only (state that nothing will
+// continue: an ID typo, a renamed fix).
 #ifndef SOILBAG_RESTART_CHECK_H
 #define SOILBAG_RESTART_CHECK_H
 
@@ -22,22 +24,14 @@
 
 #include "fix.h"
 #include "lammps.h"
-#include "modify.h"
+#include "soilbag_engine.h"
 
 namespace soilbag {
 
 /// IDs of the records of `style` in the restart file being read (before the
 /// first run after read_restart; empty otherwise).
 inline std::vector<std::string> restart_ids_of_style(LAMMPS_NS::LAMMPS *lmp, const char *style) {
-  std::vector<std::string> ids;
-  LAMMPS_NS::Modify *modify = lmp->modify;
-  if (!modify->fix_restart_in_progress()) return ids;
-  const int n = modify->n_restart_data_global_style(style);
-  for (int k = 0; k < n; ++k) {
-    const char *id = modify->id_restart_data_global_style(style, k);
-    if (id) ids.push_back(id);
-  }
-  return ids;
+  return restart_record_ids(lmp, style);
 }
 
 /// "'a', 'b'" for a list of IDs.

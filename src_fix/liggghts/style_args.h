@@ -1,4 +1,4 @@
-// Shared argument parsing and error messages of the package's LIGGGHTS styles.
+// Shared argument parsing and error messages of the package's styles (both engines).
 //
 // Every message names the style, the ID, the keyword and the value:
 //   "Fix wall/servo top: gain alpha must be in (0,1], got 1.5"
@@ -24,8 +24,8 @@
 #include <sstream>
 #include <string>
 
-#include "error.h"
 #include "lammps.h"
+#include "soilbag_engine.h"
 #include "update.h"
 
 namespace soilbag {
@@ -79,16 +79,14 @@ class StyleArgs {
 
   /// Collective error (every rank must reach it): prints on rank 0 and exits.
   [[noreturn]] void fail(const std::string &what) const {
-    const std::string text = message(what);
-    lmp_->error->all(FLERR, text.c_str());
-    std::abort();  // not reached
+    error_all(lmp_, FLERR, message(what));
   }
 
-  /// Error on one rank (aborts all ranks; no collective needed).  The engine's
+  /// Error on one rank (aborts all ranks; no collective needed).  LIGGGHTS'
   /// Error::one() writes to `screen` only (not to the log), where a rank has one,
   /// and does not flush before MPI_Abort, so the message could be lost: write
   /// it here, flushed, to the screen (stderr on a rank without one) and the log,
-  /// then let Error::one() abort without printing it again.
+  /// then let the engine abort without printing it again (error_one_quiet()).
   [[noreturn]] void fail_one(const std::string &what) const {
     const std::string text = message(what);
     int me = 0;
@@ -100,9 +98,7 @@ class StyleArgs {
       std::fprintf(lmp_->logfile, "ERROR on proc %d: %s\n", me, text.c_str());
       std::fflush(lmp_->logfile);
     }
-    lmp_->screen = nullptr;  // printed above
-    lmp_->error->one(FLERR, text.c_str());
-    std::abort();  // not reached
+    error_one_quiet(lmp_, FLERR, text);  // printed above
   }
 
   /// A finite number for `name`; fails with "<name> must be a number, got '<s>'"
