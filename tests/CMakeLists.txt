@@ -15,8 +15,15 @@ target_link_libraries(unit_tests PRIVATE soilbag_core GTest::gtest_main)
 target_compile_options(unit_tests PRIVATE ${SOILBAG_WARNINGS})
 gtest_discover_tests(unit_tests TEST_PREFIX "unit/" PROPERTIES LABELS unit)
 
+# The LAMMPS driver when CMake built it (else empty: the tests' LAMMPS cases skip).
+if(SOILBAG_HAVE_LAMMPS)
+  set(SOILBAG_LMP_DRIVER_PATH "$<TARGET_FILE:lmp-soilbag>")
+else()
+  set(SOILBAG_LMP_DRIVER_PATH "")
+endif()
 set(SOILBAG_TEST_ENV
     "SOILBAG_DRIVER=$<TARGET_FILE:liggghts-soilbag>"
+    "SOILBAG_LMP_DRIVER=${SOILBAG_LMP_DRIVER_PATH}"
     "SOILBAG_ROOT=${CMAKE_SOURCE_DIR}"
     "SOILBAG_MPIRUN=${CMAKE_SOURCE_DIR}/scripts/soilbag-mpirun"
     "PYTHONPATH=${CMAKE_SOURCE_DIR}/postproc:${CMAKE_SOURCE_DIR}/tests"

@@ -1,18 +1,17 @@
-// The one place where the driver reaches into private parts of LIGGGHTS 3.8.
+// The one place where the drivers reach into non-public parts of the engine.
 //
-// LIGGGHTS 3.8 keeps `Modify::fix_map` and `Modify::compute_map` (the style
-// registries that `fix` and `compute` commands look names up in) and
-// `LAMMPS::help()` private, and offers no plugin interface.  To register our
-// styles without editing or copying engine headers we use the standard
-// "explicit instantiation may name private members" rule of C++
-// ([temp.spec.general]/6 in C++20, [temp.explicit]/12 in C++11): the address
-// of a private member is passed as a template argument in an explicit
-// instantiation, and a friend function defined by that instantiation hands
-// it out.  Elsewhere only fix stress/region uses the same rule, to read a
-// region's private displacement (src_fix/liggghts/fix_stress_region.cpp).
-//
-// If a future engine makes these members public (LAMMPS already has a public
-// `Modify::fix_map`), this file shrinks to plain member access.
+// The `fix` and `compute` commands look style names up in Modify::fix_map and
+// Modify::compute_map.  LAMMPS has them public; LIGGGHTS 3.8 keeps them
+// private, and both keep `LAMMPS::help()` private, with no plugin interface.
+// To register our styles and print the merged help without editing or copying
+// engine headers we use the standard "explicit instantiation may name private
+// members" rule of C++ ([temp.spec.general]/6 in C++20, [temp.explicit]/12 in
+// C++11): the address of a private member is passed as a template argument
+// in an explicit instantiation, and a friend function defined by that
+// instantiation hands it out.  Elsewhere the same rule reads a region's
+// private displacement in LIGGGHTS and the restart file's fix records in
+// LAMMPS (the engine layer, src_fix/liggghts/engine_liggghts.h and
+// src_fix/lammps/engine_lammps.h).
 #ifndef SOILBAG_ENGINE_ACCESS_H
 #define SOILBAG_ENGINE_ACCESS_H
 
@@ -21,29 +20,39 @@
 
 #include "lammps.h"
 #include "modify.h"
+#include "soilbag_engine.h"
+#include "universe.h"
 
 namespace soilbag_driver {
 
 using FixCreator = LAMMPS_NS::Fix *(*)(LAMMPS_NS::LAMMPS *, int, char **);
-using ComputeCreator = LAMMPS_NS::Compute *(*)(LAMMPS_NS::LAMMPS *, int, int, char **);
 using FixMap = std::map<std::string, FixCreator>;
-using ComputeMap = std::map<std::string, ComputeCreator>;
 
 // A tag type per private member; `Tag::type` is the member-pointer type.
-struct FixMapTag { using type = FixMap *LAMMPS_NS::Modify::*; friend type member(FixMapTag); };
-struct ComputeMapTag { using type = ComputeMap *LAMMPS_NS::Modify::*; friend type member(ComputeMapTag); };
-struct HelpTag { using type = void (LAMMPS_NS::LAMMPS::*)(); friend type member(HelpTag); };
-
 template <typename Tag, typename Tag::type Member>
 struct Expose { friend typename Tag::type member(Tag) { return Member; } };
 
+struct HelpTag { using type = void (LAMMPS_NS::LAMMPS::*)(); friend type member(HelpTag); };
+template struct Expose<HelpTag, &LAMMPS_NS::LAMMPS::help>;
+inline void print_engine_help(LAMMPS_NS::LAMMPS *lmp) { (lmp->*member(HelpTag{}))(); }
+
+#if defined(SOILBAG_ENGINE_LAMMPS)
+using ComputeCreator = LAMMPS_NS::Compute *(*)(LAMMPS_NS::LAMMPS *, int, char **);
+using ComputeMap = std::map<std::string, ComputeCreator>;
+inline FixMap &fix_map(LAMMPS_NS::LAMMPS *lmp) { return *lmp->modify->fix_map; }
+inline ComputeMap &compute_map(LAMMPS_NS::LAMMPS *lmp) { return *lmp->modify->compute_map; }
+inline const char *engine_version(LAMMPS_NS::LAMMPS *lmp) { return lmp->version; }
+#else
+using ComputeCreator = LAMMPS_NS::Compute *(*)(LAMMPS_NS::LAMMPS *, int, int, char **);
+using ComputeMap = std::map<std::string, ComputeCreator>;
+struct FixMapTag { using type = FixMap *LAMMPS_NS::Modify::*; friend type member(FixMapTag); };
+struct ComputeMapTag { using type = ComputeMap *LAMMPS_NS::Modify::*; friend type member(ComputeMapTag); };
 template struct Expose<FixMapTag, &LAMMPS_NS::Modify::fix_map>;
 template struct Expose<ComputeMapTag, &LAMMPS_NS::Modify::compute_map>;
-template struct Expose<HelpTag, &LAMMPS_NS::LAMMPS::help>;
-
 inline FixMap &fix_map(LAMMPS_NS::LAMMPS *lmp) { return *(lmp->modify->*member(FixMapTag{})); }
 inline ComputeMap &compute_map(LAMMPS_NS::LAMMPS *lmp) { return *(lmp->modify->*member(ComputeMapTag{})); }
-inline void print_engine_help(LAMMPS_NS::LAMMPS *lmp) { (lmp->*member(HelpTag{}))(); }
+inline const char *engine_version(LAMMPS_NS::LAMMPS *lmp) { return lmp->universe->version; }
+#endif
 
 }  // namespace soilbag_driver
 

@@ -94,6 +94,10 @@ inline bool region_translates_only(LAMMPS_NS::Region *r) {
   return r->dynamic_check() && r->*member(RegionMoveTag{}) && !(r->*member(RegionRotateTag{}));
 }
 
+/// LIGGGHTS 3.8 evaluates a moving region's variables at the first match() of
+/// a step (prematch() would evaluate them again).
+constexpr bool kRegionMatchEvaluatesMotion = true;
+
 /// A region's current displacement (of its last evaluation of the move variables).
 inline void region_displacement(LAMMPS_NS::Region *r, double *d) {
   d[0] = r->*member(RegionDxTag{});

@@ -45,6 +45,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 namespace core = soilbag::core;
 
+// (inside LAMMPS_NS, so that fmt() below is found before the namespace fmt
+// that LAMMPS' headers bring into the global scope)
+namespace LAMMPS_NS {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -70,6 +73,7 @@ enum Entry {
 };
 
 }  // namespace
+}  // namespace LAMMPS_NS
 
 /* ---------------------------------------------------------------------- */
 

@@ -479,8 +479,9 @@ void FixStressRegion::sample() {
     // A translating region evaluates its move variables at its first test of a
     // step (LIGGGHTS 3.8), which follow() makes; prematch() would evaluate them
     // once more.  In a setup it runs anyway: a variable may have changed
-    // between runs at the same step.
-    if (!d.moves || d.region->varshape || update->setupflag || reference_) d.region->prematch();
+    // between runs at the same step.  (LAMMPS evaluates them in prematch().)
+    if (!d.moves || !soilbag::kRegionMatchEvaluatesMotion || d.region->varshape || update->setupflag || reference_)
+      d.region->prematch();
     if (d.moves) follow(d);
     d.sums.clear();
     if (d.volume_var_index >= 0) {

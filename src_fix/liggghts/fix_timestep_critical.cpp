@@ -48,6 +48,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 namespace core = soilbag::core;
 
+// (inside LAMMPS_NS, so that fmt() below is found before the namespace fmt
+// that LAMMPS' headers bring into the global scope)
+namespace LAMMPS_NS {
 namespace {
 
 const char *const kStyle = "timestep/critical";
@@ -68,6 +71,7 @@ double floor3(double x) {
 }
 
 }  // namespace
+}  // namespace LAMMPS_NS
 
 /* ---------------------------------------------------------------------- */
 

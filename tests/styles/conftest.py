@@ -1,20 +1,28 @@
-"""Shared helpers of the style tests: run a test deck through the driver under
-mpirun and read what it wrote."""
+"""Shared helpers of the style tests: run a test deck through the driver of an
+engine under mpirun and read what it wrote.
+
+Tests that take the ``engine`` fixture run in every engine that was built:
+LIGGGHTS always, LAMMPS when CMake found it (``$SOILBAG_LMP_DRIVER``); without
+it their LAMMPS cases are skipped, naming why.  The other tests run in LIGGGHTS
+(``engine`` defaults to liggghts)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
 
-from soilbag.runner import RunResult, run_deck
+from soilbag.runner import RunResult, engine_available, run_deck
 
 DECKS = Path(__file__).resolve().parent / "decks"
+LIBDIR = Path(__file__).resolve().parents[2] / "decks" / "lib"
 
 
 def run(deck: str, folder: Path, np: int = 1, check: bool = True, timeout: float = 300,
-        **variables) -> RunResult:
-    """Runs tests/styles/decks/<deck> with ``np`` ranks in ``folder``."""
-    return run_deck(DECKS / deck, folder, np=np, variables=variables, check=check, timeout=timeout)
+        engine: str = "liggghts", **variables) -> RunResult:
+    """Runs tests/styles/decks/<deck> with ``np`` ranks in ``folder`` through
+    the driver of ``engine`` (decks include decks/lib: ``libdir`` is set)."""
+    variables.setdefault("libdir", LIBDIR)
+    return run_deck(DECKS / deck, folder, np=np, variables=variables, check=check, timeout=timeout, engine=engine)
 
 
 def error_message(result: RunResult) -> str:
@@ -27,4 +35,13 @@ def error_message(result: RunResult) -> str:
 
 @pytest.fixture(params=[1, 2], ids=["np1", "np2"])
 def ranks(request) -> int:
+    return request.param
+
+
+@pytest.fixture(params=["liggghts", "lammps"])
+def engine(request) -> str:
+    """Each engine whose driver was built (LAMMPS is optional: skipped if absent)."""
+    if not engine_available(request.param):
+        pytest.skip(f"{request.param} driver not built (CMake found no LAMMPS: apt-get install lammps "
+                    "liblammps-dev libfmt-dev)")
     return request.param

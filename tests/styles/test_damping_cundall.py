@@ -42,8 +42,8 @@ def disk_mass(dim: int) -> float:
 
 
 @pytest.mark.parametrize("alpha", [0.1, 0.3, 0.6])
-def test_decay_law_2d(tmp_path, ranks, alpha):
-    run("damping_spring.in", tmp_path, np=ranks, alpha=alpha)
+def test_decay_law_2d(tmp_path, engine, ranks, alpha):
+    run("damping_spring.in", tmp_path, np=ranks, engine=engine, alpha=alpha)
     d = read_table(tmp_path / "spring.txt")
     peaks = extrema(d["t[s]"], d["x[m]"])
     assert len(peaks) >= 10
@@ -53,9 +53,9 @@ def test_decay_law_2d(tmp_path, ranks, alpha):
     assert np.all(d["y[m]"] == 0) and np.all(d["E_diss_rot[J]"] == 0)
 
 
-def test_decay_law_3d_per_component(tmp_path, ranks):
+def test_decay_law_3d_per_component(tmp_path, engine, ranks):
     v0 = {"x": 1.0, "y": 0.5, "z": -0.25}
-    run("damping_spring.in", tmp_path, np=ranks, dim=3, alpha=0.3, vx=v0["x"], vy=v0["y"], vz=v0["z"])
+    run("damping_spring.in", tmp_path, np=ranks, engine=engine, dim=3, alpha=0.3, vx=v0["x"], vy=v0["y"], vz=v0["z"])
     d = read_table(tmp_path / "spring.txt")
     for c, v in v0.items():
         peaks = extrema(d["t[s]"], d[f"{c}[m]"])
@@ -72,21 +72,23 @@ def test_scale_keyword_scales_alpha(tmp_path, scale):
     assert first < TOL and later < TOL
 
 
-def test_rotation_and_translation_on_a_sliding_disk(tmp_path, ranks):
+def test_rotation_and_translation_on_a_sliding_disk(tmp_path, engine, ranks):
     """Coulomb sliding gives constant force and torque; with local damping the
     accelerations are (1 -/+ a) of the undamped ones, by whether the load opposes
     or follows the motion.  Phase 1: vx > 0, no spin: friction opposes v
     (1 + a) and spins the disk up (1 - a).  Phase 2: vx reversed: force and
     torque both oppose the motion (1 + a).  The lever arm of the friction force
-    is the distance to the contact point, which LIGGGHTS puts in the middle of
-    the overlap load/kn."""
+    is the distance to the contact point of the engine's stock wall (fix
+    wall/gran): LIGGGHTS puts it in the middle of the overlap load/kn, LAMMPS
+    (granular model, 29 Sep 2021) on the particle's surface, a radius away."""
     alpha, mu, load, r, kn = 0.3, 0.5, 100.0, 0.05, 1e6
-    run("damping_slide.in", tmp_path, np=ranks, alpha=alpha, mu=mu, load=load, kn=kn)
+    run("damping_slide.in", tmp_path, np=ranks, engine=engine, alpha=alpha, mu=mu, load=load, kn=kn)
     d = read_table(tmp_path / "slide.txt")
     t, v, w = d["t[s]"], d["vx[m/s]"], d["omega_z[rad/s]"]
     m = disk_mass(2)
     inertia = 0.5 * m * r * r
-    f, torque = mu * load, mu * load * (r - 0.5 * load / kn)
+    lever = r - 0.5 * load / kn if engine == "liggghts" else r
+    f, torque = mu * load, mu * load * lever
     phase1 = (t > 0.002) & (t < 0.098)
     phase2 = (t > 0.102) & (t < 0.138)
     cases = [
@@ -101,8 +103,8 @@ def test_rotation_and_translation_on_a_sliding_disk(tmp_path, ranks):
         assert got == pytest.approx(want, rel=1e-6), name  # exact but for round-off
 
 
-def test_alpha_zero_conserves_energy(tmp_path, ranks):
-    run("damping_spring.in", tmp_path, np=ranks, alpha=0.0)
+def test_alpha_zero_conserves_energy(tmp_path, engine, ranks):
+    run("damping_spring.in", tmp_path, np=ranks, engine=engine, alpha=0.0)
     d = read_table(tmp_path / "spring.txt")
     e = d["E_kin[J]"] + d["E_spring[J]"]
     drift = np.abs(e / e[0] - 1).max()
@@ -111,10 +113,10 @@ def test_alpha_zero_conserves_energy(tmp_path, ranks):
     assert np.all(d["E_diss[J]"] == 0.0)
 
 
-def test_dissipated_energy_closes_the_energy_balance(tmp_path, ranks):
+def test_dissipated_energy_closes_the_energy_balance(tmp_path, engine, ranks):
     """E_kin + E_spring + E_dissipated stays at E0 (a conservation law with the
     kinetic and spring energies from LIGGGHTS' own compute ke and fix spring/self)."""
-    run("damping_spring.in", tmp_path, np=ranks, alpha=0.3)
+    run("damping_spring.in", tmp_path, np=ranks, engine=engine, alpha=0.3)
     d = read_table(tmp_path / "spring.txt")
     e0 = d["E_kin[J]"][0] + d["E_spring[J]"][0]
     balance = d["E_kin[J]"] + d["E_spring[J]"] + d["E_diss[J]"]
