@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,13 @@ def local_frames(folder: Path, name: str = "bonds.dump"):
 
 
 def thermo_blocks(folder: Path):
-    return read_thermo(folder / "log.liggghts")
+    """The thermo blocks of the run in `folder`, in either engine (log.lammps or
+    log.liggghts), with LIGGGHTS' column names: LAMMPS keeps the f_/c_/v_
+    prefixes ("f_bag[14]"), LIGGGHTS drops them ("bag[14]")."""
+    lammps = folder / "log.lammps"
+    blocks = read_thermo(lammps if lammps.is_file() else folder / "log.liggghts")
+    strip = re.compile(r"^[fcv]_")
+    return [{strip.sub("", k): v for k, v in b.items()} for b in blocks]
 
 
 def bag_data(path: Path, drift: float = 2.0, seed: int = 1, soil: bool = False) -> Path:

@@ -23,12 +23,12 @@ KNA, KSA, KNI = KN * AREA, KS * AREA, KN * INERTIA
 
 
 def two_disk_run(tmp_path, ranks, steps=100, dt=1e-6, args="1e8 1e7 chain ids 1 2 open", dim=2, zbound="p",
-                 **data):
+                 engine="liggghts", **data):
     """Runs bag_chain_two.in; returns (local rows of the last moved step, final
     thermo row after the unfrozen run 0, all local frames)."""
     tmp_path.mkdir(parents=True, exist_ok=True)
     two_disks(tmp_path / "two.data", **data)
-    run("bag_chain_two.in", tmp_path, np=ranks, steps=steps, dt=dt, args=args, dim=dim, zbound=zbound)
+    run("bag_chain_two.in", tmp_path, np=ranks, engine=engine, steps=steps, dt=dt, args=args, dim=dim, zbound=zbound)
     frames = local_frames(tmp_path)
     last = [rows for step, rows in frames if step == steps][0]
     final = thermo_blocks(tmp_path)[-1]
@@ -46,9 +46,9 @@ def check_balance(th):
         assert th[f"f{c}1"] == pytest.approx(-th[f"f{c}2"], abs=1e-12)
 
 
-def test_pulled_apart_normal_force(tmp_path, ranks):
+def test_pulled_apart_normal_force(tmp_path, engine, ranks):
     v, steps, dt = 0.01, 100, 1e-6
-    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, v2=(v, 0, 0), origin=ORIGIN)
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, engine=engine, v2=(v, 0, 0), origin=ORIGIN)
     delta = v * steps * dt
     want = KNA * delta
     err = abs(rows["T"][0] / want - 1)
@@ -60,9 +60,9 @@ def test_pulled_apart_normal_force(tmp_path, ranks):
     assert th["bag[14]"] == pytest.approx(0.5 * KNA * delta ** 2, rel=1e-8)
 
 
-def test_sheared_shear_force(tmp_path, ranks):
+def test_sheared_shear_force(tmp_path, engine, ranks):
     v, steps, dt = 0.01, 100, 1e-6
-    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, v2=(0, v, 0), origin=ORIGIN)
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, engine=engine, v2=(0, v, 0), origin=ORIGIN)
     ds = v * steps * dt
     want = KSA * ds
     theta = ds / SPACING  # the bond turns while B slides: second-order corrections
@@ -77,12 +77,12 @@ def test_sheared_shear_force(tmp_path, ranks):
 
 
 @pytest.mark.parametrize("order", ["1 2", "2 1"])
-def test_rotated_moment(tmp_path, ranks, order):
+def test_rotated_moment(tmp_path, engine, ranks, order):
     """B (atom 2) turned by dtheta: moment kn I dtheta.  The local data give the
     moment on the chain's first atom ID1: +kn I dtheta on atom 1 ("1 2"), the
     opposite on atom 2 ("2 1"); the 2D shear force is the same seen from either end."""
     w, steps, dt = 3.0, 100, 1e-6
-    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, args=f"1e8 1e7 chain ids {order} open",
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, engine=engine, args=f"1e8 1e7 chain ids {order} open",
                                w2=(0, 0, w), origin=ORIGIN)
     dtheta = w * steps * dt
     want = KNI * dtheta
@@ -100,31 +100,31 @@ def test_rotated_moment(tmp_path, ranks, order):
     check_balance(th)
 
 
-def test_tension_only_compressed_bond_carries_nothing(tmp_path, ranks):
+def test_tension_only_compressed_bond_carries_nothing(tmp_path, engine, ranks):
     """Pushed together and twisted: with tension_only the bond carries no force,
     shear or moment (slack); the plain bond pushes back with kn A delta."""
     v, w, steps, dt = -0.01, 3.0, 100, 1e-6
-    rows, th, _ = two_disk_run(tmp_path / "slack", ranks, steps, dt, args="1e8 1e7 chain ids 1 2 open tension_only yes",
+    rows, th, _ = two_disk_run(tmp_path / "slack", ranks, steps, dt, engine=engine, args="1e8 1e7 chain ids 1 2 open tension_only yes",
                                v2=(v, 0, 0), w2=(0, 0, w), origin=ORIGIN)
     assert rows["T"][0] == 0 and rows["Fs"][0] == 0 and rows["M"][0] == 0
     assert th["bag[13]"] == 1  # one slack bond
     for k in ("fx1", "fy1", "tz1", "fx2", "fy2", "tz2"):
         assert th[k] == 0.0, k
-    plain, th2, _ = two_disk_run(tmp_path / "plain", ranks, steps, dt, v2=(v, 0, 0), origin=ORIGIN)
+    plain, th2, _ = two_disk_run(tmp_path / "plain", ranks, steps, dt, engine=engine, v2=(v, 0, 0), origin=ORIGIN)
     assert plain["T"][0] == pytest.approx(KNA * v * steps * dt, rel=1e-9)  # negative: compression
     assert th2["fx1"] == pytest.approx(KNA * v * steps * dt, rel=1e-9)   # A pushed away from B
     assert th2["bag[13]"] == 0
 
 
 @pytest.mark.parametrize("mode", ["tension", "shear"])
-def test_breakage_at_the_strength(tmp_path, ranks, mode):
+def test_breakage_at_the_strength(tmp_path, engine, ranks, mode):
     """B moves away (tension) or sideways (shear) by 1e-8 m per step: sigma = kn
     delta reaches sigma_c = 10.5 Pa at step 11 (tension); tau = ks A ds / A = ks ds
     reaches tau_c = 1.05 Pa at step 11 (shear).  The broken bond then carries nothing."""
     v, steps, dt = 0.01, 30, 1e-6
     strength = "10.5 1e30" if mode == "tension" else "1e30 1.05"
     v2 = (v, 0, 0) if mode == "tension" else (0, v, 0)
-    rows, th, frames = two_disk_run(tmp_path, ranks, steps, dt, args=f"1e8 1e7 chain ids 1 2 open strength {strength}",
+    rows, th, frames = two_disk_run(tmp_path, ranks, steps, dt, engine=engine, args=f"1e8 1e7 chain ids 1 2 open strength {strength}",
                                     v2=v2, origin=ORIGIN)
     broken = {step: r["broken"][0] for step, r in frames}
     first = min(s for s, b in broken.items() if b == 1)
@@ -138,12 +138,12 @@ def test_breakage_at_the_strength(tmp_path, ranks, mode):
         assert tension_before == pytest.approx(KNA * (first - 1) * v * dt, rel=1e-8)
 
 
-def test_series_chain_uniform_tension(tmp_path, ranks):
+def test_series_chain_uniform_tension(tmp_path, engine, ranks):
     """10 bonds in series stretched by delta: every bond carries kn A delta / 10,
     and so do the supports (reactions)."""
     n, delta = 11, 1e-5
     straight_chain(tmp_path / "chain.data", n, x0=-5 * SPACING - 1e-4)
-    run("bag_chain_series.in", tmp_path, np=ranks, n=n, delta=delta)
+    run("bag_chain_series.in", tmp_path, np=ranks, engine=engine, n=n, delta=delta)
     want = KNA * delta / (n - 1)
     step, rows = local_frames(tmp_path)[-1]
     err = np.abs(rows["T"] / want - 1).max()
@@ -165,14 +165,14 @@ def test_series_chain_uniform_tension(tmp_path, ranks):
     assert abs(syy) < 1e-9 * abs(sxx) and abs(sxy) < 1e-9 * abs(sxx)
 
 
-def test_cantilever_tip_deflection(tmp_path, ranks):
+def test_cantilever_tip_deflection(tmp_path, engine, ranks):
     """A clamped chain of n bonds under a tip load P.  Beam theory with EI = kn I
     l_b (l_b the bond length): delta = P L^3 / (3 EI).  The discrete chain, exactly:
     rotation jumps M_k / (kn I) at the bond centres (M_k = P l_b (n - k + 1/2)) and a
     shear slip P / (ks A) per bond give delta = P l_b^2 (n^3/3 - n/12) / (kn I) + n P / (ks A)."""
     n, load = 10, 0.05
     straight_chain(tmp_path / "chain.data", n + 1, x0=-5 * SPACING - 1e-4)
-    run("bag_chain_cantilever.in", tmp_path, np=ranks, n=n + 1, load=load)
+    run("bag_chain_cantilever.in", tmp_path, np=ranks, engine=engine, n=n + 1, load=load)
     th = thermo_blocks(tmp_path)[-1]
     tip, speed = -th["tipy"][-1], abs(th["tipv"][-1])
     length = n * SPACING
@@ -247,7 +247,7 @@ def test_bag_split_across_ranks_matches_one_rank(tmp_path):
         assert dx < 1e-13 and dw < 1e-8
 
 
-def test_bag_conserves_energy(tmp_path, ranks):
+def test_bag_conserves_energy(tmp_path, engine, ranks):
     """Without damping or contacts, kinetic + rotational + bond energy stays
     constant to O(dt^2) (velocity Verlet), at 1 and 2 ranks: the bond forces and
     torques derive from the bond energy, across rank boundaries too.  Halving the
@@ -256,7 +256,7 @@ def test_bag_conserves_energy(tmp_path, ranks):
     errors = []
     for dt, steps in ((5e-6, 4000), (2.5e-6, 8000)):
         folder = tmp_path / f"dt{dt}"
-        run("bag_chain_bag.in", folder, np=ranks, data=data, steps=steps, every=100, dt=dt)
+        run("bag_chain_bag.in", folder, np=ranks, engine=engine, data=data, steps=steps, every=100, dt=dt)
         t = thermo_blocks(folder)[-1]
         e = t["ke"] + t["rot"] + t["bag[14]"]
         errors.append(np.abs(e - e[0]).max() / t["bag[14]"].max())
@@ -561,11 +561,11 @@ def test_several_chains_from_ranges_and_files(tmp_path, ranks):
     assert v(0, 14) == pytest.approx(v(1, 14) + v(2, 14), rel=1e-12)
 
 
-def test_three_d_spheres_pulled_apart(tmp_path, ranks):
+def test_three_d_spheres_pulled_apart(tmp_path, engine, ranks):
     """3D: A = pi R^2, so the normal force is kn pi R^2 delta."""
     v, steps, dt = 0.01, 100, 1e-6
     box = ((-0.1, 0.1), (-0.1, 0.1), (-0.1, 0.1))
-    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, v2=(0, 0, v), offset=(0, 0, SPACING), box=box,
+    rows, th, _ = two_disk_run(tmp_path, ranks, steps, dt, engine=engine, v2=(0, 0, v), offset=(0, 0, SPACING), box=box,
                                origin=(0.0, 0.0, -0.5 * SPACING), dim=3, zbound="f")
     want = KN * math.pi * R * R * v * steps * dt
     print(f"3D: T = {rows['T'][0]:.12g} N (kn pi R^2 delta = {want:.12g})")

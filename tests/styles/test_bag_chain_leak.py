@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from bag_chain_helpers import BOX2D, D, RHO, SPACING
+from bag_chain_helpers import BOX2D, D, RHO, SPACING, thermo_blocks
 from conftest import error_message, run
 from soilbag.bagdata import hex_fill, outline, write_data
 from soilbag.geometry import Stadium
@@ -43,18 +43,18 @@ def first_check_after(t):
     return EVERY * math.ceil(t / DT / EVERY)
 
 
-def test_particle_leaving_the_bag_is_reported_once_with_its_id_and_step(tmp_path, ranks):
+def test_particle_leaving_the_bag_is_reported_once_with_its_id_and_step(tmp_path, engine, ranks):
     tmp_path.mkdir(parents=True, exist_ok=True)
     v = 1.0
     mover = scene(tmp_path / "leak.data", "soil", (0.0, v))
-    res = run("bag_chain_leak.in", tmp_path, np=ranks, opts="leak 100 soil", steps=6000)
+    res = run("bag_chain_leak.in", tmp_path, np=ranks, engine=engine, opts="leak 100 soil", steps=6000)
     step = first_check_after((0.05 - 1e-4) / v)
     warnings = [w for w in res.warnings() if "left the bag" in w]
     print(warnings)
     assert len(warnings) == 1
     assert f"at step {step}: 1 particle(s) left the bag (centre outside every closed chain): atom ID {mover} of " \
            f"group 'soil' at (0, " in warnings[0]
-    th = read_thermo(tmp_path / "log.liggghts")[-1]
+    th = thermo_blocks(tmp_path)[-1]
     steps, out = th["Step"], th["bag[15]"]
     assert np.all(out[steps < step] == 0) and np.all(out[steps >= step] == 1)
     assert np.all(th["bag[16]"] == 0)
@@ -69,7 +69,7 @@ def test_leak_as_an_error_stops_the_run(tmp_path, ranks):
                           f"bag (centre outside every closed chain): atom ID {mover} of group 'soil'"), msg
 
 
-def test_bond_beyond_the_default_limit_admits_the_smallest_particle(tmp_path, ranks):
+def test_bond_beyond_the_default_limit_admits_the_smallest_particle(tmp_path, engine, ranks):
     """Bag atom 1 (middle of the bottom side) moves down: bonds 180-1 and 1-2
     stretch to sqrt(s^2 + (v t)^2).  The default limit is the length at which the
     gap between the two bag particles equals the smallest soil diameter (9 mm):
@@ -77,7 +77,7 @@ def test_bond_beyond_the_default_limit_admits_the_smallest_particle(tmp_path, ra
     tmp_path.mkdir(parents=True, exist_ok=True)
     v = 1.0
     scene(tmp_path / "leak.data", 1, (0.0, -v))
-    res = run("bag_chain_leak.in", tmp_path, np=ranks, opts="leak 100 soil")
+    res = run("bag_chain_leak.in", tmp_path, np=ranks, engine=engine, opts="leak 100 soil")
     s = BAG.perimeter / 180
     limit = D + 0.009
     step = first_check_after(math.sqrt(limit ** 2 - s ** 2) / v)

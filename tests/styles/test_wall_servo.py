@@ -25,11 +25,11 @@ def series(*k):
 
 # --- springs in series -----------------------------------------------------------------
 
-def test_single_disk_equilibrium_overlap(tmp_path, ranks):
+def test_single_disk_equilibrium_overlap(tmp_path, engine, ranks):
     """One disk between a fixed floor (k1) and a servo plate (k2, target F):
     at rest the two overlaps add up to F (1/k1 + 1/k2)."""
     F, k1, k2 = 500.0, 2e6, 5e6
-    run("wall_servo_disks.in", tmp_path, np=ranks, width=0.05, mix=0.0, F=F, k1=k1, k2=k2)
+    run("wall_servo_disks.in", tmp_path, np=ranks, engine=engine, width=0.05, mix=0.0, F=F, k1=k1, k2=k2)
     d = read_table(tmp_path / "plates.txt")
     overlap = 0.02 - (d["y_top[m]"][-1] - d["y_floor[m]"][-1])
     err = abs(overlap / (F * (1 / k1 + 1 / k2)) - 1)
@@ -41,7 +41,7 @@ def test_single_disk_equilibrium_overlap(tmp_path, ranks):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-def test_row_of_disks_settles_on_the_rigid_plate_answer(tmp_path, dim):
+def test_row_of_disks_settles_on_the_rigid_plate_answer(tmp_path, engine, dim):
     """24 disks or spheres of two sizes with per-type floor stiffness, 1, 2 and
     3 ranks: the plate gap solves sum k_i max(0, 2 r_i - g) = F, the floor carries
     F, and the ranks agree to round-off over the whole history."""
@@ -50,7 +50,7 @@ def test_row_of_disks_settles_on_the_rigid_plate_answer(tmp_path, dim):
     tables = {}
     for np_ in (1, 2, 3):
         folder = tmp_path / f"np{np_}"
-        run("wall_servo_disks.in", folder, np=np_, dim=dim, F=F, k1=k1, k1b=k1b, k2=k2, size=size)
+        run("wall_servo_disks.in", folder, np=np_, engine=engine, dim=dim, F=F, k1=k1, k1b=k1b, k2=k2, size=size)
         tables[np_] = read_table(folder / "plates.txt")
     atoms = read_dump(tmp_path / "np1" / "final.dump")[-1]
     k_floor = np.where(atoms["type"] == 1, k1, k1b)
@@ -111,13 +111,13 @@ def test_stress_region_counts_the_plates(tmp_path, ranks, point):
         assert 0.5 * overlap / gap < ratio - 1 < 2 * overlap / gap
 
 
-def test_prescribed_position_and_velocity(tmp_path, ranks):
+def test_prescribed_position_and_velocity(tmp_path, engine, ranks):
     """position v_name follows the variable exactly; velocity v_name integrates
     its variable; both report the velocity; the disks carry the series-spring force."""
     p0, rate, steps = 0.0202, 0.001, 5000
     for motion in (1, 2):
         folder = tmp_path / f"motion{motion}"
-        run("wall_servo_disks.in", folder, np=ranks, motion=motion, p0=p0, rate=rate, steps=steps, every=50)
+        run("wall_servo_disks.in", folder, np=ranks, engine=engine, motion=motion, p0=p0, rate=rate, steps=steps, every=50)
         d = read_table(folder / "plates.txt")
         t = d["t[s]"]
         assert np.abs(d["y_top[m]"] - (p0 - rate * t)).max() < 1e-14
@@ -176,12 +176,12 @@ def test_same_forces_as_wall_gran_on_a_packing(tmp_path):
 # --- friction and damping --------------------------------------------------------------
 
 @pytest.mark.parametrize("point", ["mid", "wall"])
-def test_sliding_disk_feels_mu_n(tmp_path, ranks, point):
+def test_sliding_disk_feels_mu_n(tmp_path, engine, ranks, point):
     """A disk pressed with N onto the floor and launched without spin slides
     with |F_t| = mu N; it decelerates at mu N / m and spins up at mu N l / I,
     l = r - delta/2 (mid) or r - delta (wall), delta = N / kn."""
     mu, load, kn, r = 0.4, 100.0, 1e6, 0.05
-    run("wall_servo_slide.in", tmp_path, np=ranks, mu=mu, load=load, kn=kn, point=point)
+    run("wall_servo_slide.in", tmp_path, np=ranks, engine=engine, mu=mu, load=load, kn=kn, point=point)
     d = read_table(tmp_path / "slide.txt")
     t, v, w = d["t[s]"], d["vx[m/s]"], d["omega_z[rad/s]"]
     m = math.pi * r * r * 1000.0
@@ -221,7 +221,7 @@ def test_tangential_history_migrates_between_ranks(tmp_path):
             assert diff <= 1e-10 * np.abs(one[key]).max(), f"{np_} ranks, {key}: {diff}"
 
 
-def test_restitution_of_the_damped_contact(tmp_path, ranks):
+def test_restitution_of_the_damped_contact(tmp_path, engine, ranks):
     """Disks hitting a floor (beta 0.2) and a ceiling (beta 0.5, set per type)
     rebound with the restitution of a linear spring-dashpot that cannot pull.
     The dashpot sees the half-step velocity of velocity Verlet (as in
@@ -231,7 +231,7 @@ def test_restitution_of_the_damped_contact(tmp_path, ranks):
     rebound = {}
     for dt, steps in ((2e-6, 3000), (1e-6, 6000)):
         folder = tmp_path / f"dt{dt:g}"
-        run("wall_servo_bounce.in", folder, np=ranks, v0=v0, kn=kn, beta1=0.2, beta2=0.5, dt=dt, steps=steps)
+        run("wall_servo_bounce.in", folder, np=ranks, engine=engine, v0=v0, kn=kn, beta1=0.2, beta2=0.5, dt=dt, steps=steps)
         d = read_table(folder / "bounce.txt")
         rebound[dt] = (d["vy1[m/s]"][-1] / v0, -d["vy2[m/s]"][-1] / v0)
     cases = [("floor", 0, math.pi * 0.005 ** 2 * 2650, 0.2), ("ceiling", 1, math.pi * 0.006 ** 2 * 1000, 0.5)]
@@ -254,11 +254,11 @@ def _expected_cycles_duration(fmin=800.0, fmax=24000.0, rate=2.4e4, smooth=0.02,
     return cycles * (2 * ramp + 2 * hold)
 
 
-def test_tracking_the_cyclic_program(tmp_path, ranks):
+def test_tracking_the_cyclic_program(tmp_path, engine, ranks):
     """About 360 disks, preload 800 N, two cycles 800 -> 24000 -> 800 N at the
     default rate with holds: plateau error mean <= 1 %, max <= 5 % of the
     target; ramp error <= 2 % of F_max; phases, cycles and progress as documented."""
-    res = run("wall_servo_packing.in", tmp_path, np=ranks, libdir=LIBDIR, here=DECKS, timeout=600)
+    res = run("wall_servo_packing.in", tmp_path, np=ranks, engine=engine, libdir=LIBDIR, here=DECKS, timeout=600)
     d = read_table(tmp_path / "servo.txt")
     e = tracking_errors(d)
     print(f"{ranks} rank(s): plateau mean {100 * e['plateau_mean']:.3f} %, plateau max "
