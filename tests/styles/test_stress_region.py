@@ -25,10 +25,10 @@ def rel(a, b, scale=None) -> float:
 # --- two disks ------------------------------------------------------------------
 
 @pytest.mark.parametrize("angle", [30.0, 125.0])
-def test_two_disks_give_branch_times_force_over_volume(tmp_path, ranks, angle):
+def test_two_disks_give_branch_times_force_over_volume(tmp_path, engine, ranks, angle):
     delta = 1e-4
     spec = write_spec(tmp_path, ["r1", "r2"])
-    run("stress_two_disks.in", tmp_path, np=ranks, angle=angle, delta=delta, spec=spec)
+    run("stress_two_disks.in", tmp_path, np=ranks, engine=engine, angle=angle, delta=delta, spec=spec)
     out = read_spec(tmp_path / "stress.txt")
     a = math.radians(angle)
     n = np.array([math.cos(a), math.sin(a)])
@@ -184,7 +184,7 @@ def test_straddling_rules_give_hand_values(tmp_path, ranks, rule):
 # --- whole packing against compute stress/atom --------------------------------------
 
 @pytest.mark.parametrize("rule", ["centres", "contact"])
-def test_whole_packing_equals_stress_atom(tmp_path, ranks, rule):
+def test_whole_packing_equals_stress_atom(tmp_path, engine, ranks, rule):
     """Region INF holding the whole packing: both rules count every contact
     fully, so sigma V = -(sum of compute stress/atom over all atoms), which
     splits each contact half-half between its atoms (the xy entry is sum d_x f_y,
@@ -193,7 +193,7 @@ def test_whole_packing_equals_stress_atom(tmp_path, ranks, rule):
     (Rule pfc differs here by its porosity correction: the disks pressed into
     the walls reach out of the box.  The hand-value test covers it.)"""
     spec = write_spec(tmp_path, ["whole"], columns=["sxx", "syy", "sxy", "wxy", "contacts", "V"])
-    run("stress_packing.in", tmp_path, np=ranks, rule=rule, spec=spec)
+    run("stress_packing.in", tmp_path, np=ranks, engine=engine, rule=rule, spec=spec)
     out, vir = read_spec(tmp_path / "stress.txt"), read_table(tmp_path / "virial.txt")
     rows = np.searchsorted(out["step"], vir["step"])
     assert np.array_equal(out["step"][rows], vir["step"]) and len(rows) >= 5

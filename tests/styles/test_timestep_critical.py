@@ -14,9 +14,10 @@ import math
 import numpy as np
 import pytest
 
+from bag_chain_helpers import thermo_blocks
 from conftest import error_message, run
 from soilbag.bagdata import write_data
-from soilbag.readers import read_dump, read_thermo
+from soilbag.readers import read_dump
 from soilbag import stiffness as st
 
 RHO = 2650.0
@@ -31,23 +32,29 @@ def disks(path, xy, d, types=None, rho=RHO, velocities=None):
 
 def outputs(folder):
     """The fix's outputs at the last thermo line, by name."""
-    th = read_thermo(folder / "log.liggghts")[-1]
+    th = thermo_blocks(folder)[-1]
     names = ["dt_crit", "dt", "fraction", "atom", "dof", "kind", "partner", "damping", "contacts", "walls", "bonds"]
     return {n: th[k][-1] for n, k in zip(names, OUT)} | {"step_dt": th["Dt"][-1] if "Dt" in th else th["dt"][-1]}
 
 
-def run_disks(tmp_path, ranks, xy, d, types=None, check=True, **variables):
+def run_deck(folder, ranks, rho1=RHO, rho2=RHO, **variables):
+    """Runs timestep_critical_disks.in on folder/disks.data, whose types 1 and
+    2 have the densities rho1 and rho2."""
+    return run("timestep_critical_disks.in", folder, np=ranks, rho1=rho1, rho2=rho2, **variables)
+
+
+def run_disks(tmp_path, ranks, xy, d, types=None, check=True, engine="liggghts", **variables):
     tmp_path.mkdir(parents=True, exist_ok=True)
     disks(tmp_path / "disks.data", xy, d, types)
-    res = run("timestep_critical_disks.in", tmp_path, np=ranks, check=check, **variables)
+    res = run_deck(tmp_path, ranks, check=check, engine=engine, **variables)
     return res
 
 
-def test_disk_on_a_plate_is_the_exact_spring_limit(tmp_path, ranks):
+def test_disk_on_a_plate_is_the_exact_spring_limit(tmp_path, engine, ranks):
     """One disk resting on a plate: kn on the mass, dashpot ratio beta; the
     Gershgorin row of a spring to a fixed support is exact."""
     r, kn, beta = 0.004, 1e7, 0.2
-    res = run_disks(tmp_path, ranks, [(0.0, r)], 2 * r, types=[1], wall=1, kn_w=kn, beta_w=beta, kn11=0)
+    res = run_disks(tmp_path, ranks, [(0.0, r)], 2 * r, engine=engine, types=[1], wall=1, kn_w=kn, beta_w=beta, kn11=0)
     o = outputs(tmp_path)
     m = math.pi * r * r * RHO
     want = 2 * math.sqrt(m / kn) * (math.sqrt(1 + beta ** 2) - beta)
@@ -59,11 +66,11 @@ def test_disk_on_a_plate_is_the_exact_spring_limit(tmp_path, ranks):
     assert "largest spring: its contact with the wall of fix wall/servo floor" in res.output
 
 
-def test_two_equal_disks_are_the_exact_pair_limit(tmp_path, ranks):
+def test_two_equal_disks_are_the_exact_pair_limit(tmp_path, engine, ranks):
     """Two equal disks touching across x = 0 (one per rank at 2 ranks): the
     normal spring on the reduced mass m/2, counted once."""
     r, kn = 0.003, 5e8
-    run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, types=[1, 1], kn11=kn)
+    run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, engine=engine, types=[1, 1], kn11=kn)
     o = outputs(tmp_path)
     m = math.pi * r * r * RHO
     want = 2 * math.sqrt(0.5 * m / kn)
@@ -118,7 +125,7 @@ def exact_limit(folder, kn_w, kt_w, bond_pairs=(), pb=(1e8, 1e7)):
 
 
 @pytest.mark.parametrize("seed", [1, 2])
-def test_cluster_estimate_is_below_the_exact_eigenvalue_limit(tmp_path, ranks, seed):
+def test_cluster_estimate_is_below_the_exact_eigenvalue_limit(tmp_path, engine, ranks, seed):
     """Contacts of two types with tangential springs (rotation coupled), a plate
     with a tangential spring, no dashpots: the estimate never exceeds the exact
     limit of the same linear system, and is not far below it."""
@@ -126,7 +133,7 @@ def test_cluster_estimate_is_below_the_exact_eigenvalue_limit(tmp_path, ranks, s
     tmp_path.mkdir(parents=True, exist_ok=True)
     write_data(tmp_path / "disks.data", np.column_stack([x, y]), 2 * r, np.where(types == 1, 440.0, RHO), BOX,
                types=types, ntypes=2)
-    run("timestep_critical_disks.in", tmp_path, np=ranks, kn11=5e6, kn12=9.9e6, kn22=5e8, kt22=5e7, wall=1,
+    run_deck(tmp_path, ranks, rho1=440.0, engine=engine, kn11=5e6, kn12=9.9e6, kn22=5e8, kt22=5e7, wall=1,
         kn_w=9.9e6, kt_w=9.9e5)
     o = outputs(tmp_path)
     exact = exact_limit(tmp_path, 9.9e6, 9.9e5)
@@ -137,7 +144,7 @@ def test_cluster_estimate_is_below_the_exact_eigenvalue_limit(tmp_path, ranks, s
     assert o["dt_crit"] >= 0.4 * exact
 
 
-def test_stiff_bonds_set_the_limit(tmp_path, ranks):
+def test_stiff_bonds_set_the_limit(tmp_path, engine, ranks):
     """A bonded chain of bag disks (bonds x1000, stiffer than every contact) on
     the cluster's plate: the bond's translation-rotation coupling is in the
     estimate, which stays below the exact limit with the bonds."""
@@ -146,7 +153,7 @@ def test_stiff_bonds_set_the_limit(tmp_path, ranks):
     tmp_path.mkdir(parents=True, exist_ok=True)
     write_data(tmp_path / "disks.data", np.array(xy), 2 * r, 440.0, BOX, types=[1] * n, ntypes=2)
     pb = (1e11, 1e10)
-    run("timestep_critical_disks.in", tmp_path, np=ranks, kn11=5e6, kn12=9.9e6, kn22=5e8, wall=1, kn_w=9.9e6,
+    run_deck(tmp_path, ranks, rho1=440.0, engine=engine, kn11=5e6, kn12=9.9e6, kn22=5e8, wall=1, kn_w=9.9e6,
         bond=1, bond_args=f"{pb[0]} {pb[1]} chain ids 1 {n} open")
     o = outputs(tmp_path)
     exact = exact_limit(tmp_path, 9.9e6, 0.0, [(k, k + 1) for k in range(n - 1)], pb)
@@ -157,14 +164,14 @@ def test_stiff_bonds_set_the_limit(tmp_path, ranks):
     assert o["dt_crit"] >= 0.4 * exact
 
 
-def test_same_estimate_at_one_and_two_ranks(tmp_path):
+def test_same_estimate_at_one_and_two_ranks(tmp_path, engine):
     x, y, r, types = cluster(3)
     got = []
     for np_ in (1, 2):
         folder = tmp_path / f"np{np_}"
         folder.mkdir()
         write_data(folder / "disks.data", np.column_stack([x, y]), 2 * r, RHO, BOX, types=types, ntypes=2)
-        run("timestep_critical_disks.in", folder, np=np_, kn22=5e8, kn12=5e8, kn11=5e8, kt22=5e7, gn22=2e4,
+        run_deck(folder, np_, engine=engine, kn22=5e8, kn12=5e8, kn11=5e8, kt22=5e7, gn22=2e4,
             args="fraction 0.3", wall=1)
         got.append(outputs(folder))
     assert got[0]["dt_crit"] == pytest.approx(got[1]["dt_crit"], rel=1e-13)
@@ -172,9 +179,9 @@ def test_same_estimate_at_one_and_two_ranks(tmp_path):
     assert got[0]["contacts"] == got[1]["contacts"]
 
 
-def test_fraction_sets_the_time_step(tmp_path, ranks):
+def test_fraction_sets_the_time_step(tmp_path, engine, ranks):
     r, kn = 0.003, 5e8
-    res = run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, types=[1, 1], kn11=kn, args="fraction 0.3",
+    res = run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, engine=engine, types=[1, 1], kn11=kn, args="fraction 0.3",
                     dt=1e-3)
     o = outputs(tmp_path)
     assert 0.3 * 0.99 * o["dt_crit"] <= o["dt"] <= 0.3 * o["dt_crit"]
@@ -183,11 +190,11 @@ def test_fraction_sets_the_time_step(tmp_path, ranks):
     assert "(set by 'fraction 0.3')" in res.output
 
 
-def test_stops_above_the_limit_naming_the_spring(tmp_path, ranks):
+def test_stops_above_the_limit_naming_the_spring(tmp_path, engine, ranks):
     r, kn = 0.003, 5e8
     m = math.pi * r * r * RHO
     limit = 2 * math.sqrt(0.5 * m / kn)
-    res = run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, types=[1, 1], kn11=kn, dt=1.2 * limit,
+    res = run_disks(tmp_path, ranks, [(-r, 0.0), (r, 0.0)], 2 * r, engine=engine, types=[1, 1], kn11=kn, dt=1.2 * limit,
                     check=False)
     msg = error_message(res)
     print(msg)
@@ -206,7 +213,7 @@ def test_warns_above_the_safety_fraction(tmp_path):
     assert not any("timestep/critical" in w for w in quiet.warnings())
 
 
-def test_contact_forming_mid_run_is_caught(tmp_path, ranks):
+def test_contact_forming_mid_run_is_caught(tmp_path, engine, ranks):
     """Two disks approach (no contact at the setup: no limit); the every-N check
     sees the contact form.  With a fixed time step above its limit the run stops
     at that check; with 'reset every' the time step follows the estimate."""
@@ -218,7 +225,7 @@ def test_contact_forming_mid_run_is_caught(tmp_path, ranks):
         folder.mkdir()
         write_data(folder / "disks.data", np.array(xy), 2 * r, RHO, BOX, types=[1, 1], velocities=np.array(vel),
                    ntypes=2)
-        res = run("timestep_critical_disks.in", folder, np=ranks, check=check, kn11=kn, dt=1.5 * limit, steps=2000,
+        res = run_deck(folder, ranks, engine=engine, check=check, kn11=kn, dt=1.5 * limit, steps=2000,
                   freeze=0, args=args)
         assert "no spring acts on the group" in res.output
         if name == "stop":
