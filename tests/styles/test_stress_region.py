@@ -48,6 +48,12 @@ def test_two_disks_give_branch_times_force_over_volume(tmp_path, engine, ranks, 
         assert g("solid") == pytest.approx(2 * math.pi * R * R / V, rel=1e-12)
         assert g("fxx") == pytest.approx(n[0] ** 2, abs=1e-12) and g("fa") == pytest.approx(2.0, abs=1e-12)
         assert g("V") == pytest.approx(V, rel=1e-14)
+    # the engine's compute pair/gran/local (in LAMMPS the package's): the one contact, its
+    # branch and the force on its atom i, by hand (i is atom 1 or 2: the product is the same)
+    c = read_table(tmp_path / "contact.txt")
+    branch = np.array([c["x1[m]"][-1] - c["x2[m]"][-1], c["y1[m]"][-1] - c["y2[m]"][-1]])
+    assert rel(np.outer(branch, [c["fx[N]"][-1], c["fy[N]"][-1]]), np.outer(d, f)) < 1e-9
+    assert np.linalg.norm(branch) == pytest.approx(2 * R - delta, rel=1e-12)
 
 
 def test_tangential_force_matches_compute_pair_gran_local(tmp_path, ranks):
