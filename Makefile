@@ -6,11 +6,13 @@
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
 #            SIZE (stability cases: small or full, default small),
+#            ENGINE (the engine of `make run`: liggghts, default, or lammps: build/lmp-soilbag),
 #            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old").
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 NP ?= 2
+ENGINE ?= liggghts
 SIZE ?= small
 PYTHON ?=
 CMAKE_ARGS ?=
@@ -28,7 +30,7 @@ py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 all: build
 
 help:
-	@sed -n '1,9p' Makefile
+	@sed -n '1,10p' Makefile
 
 deps:
 	@scripts/ensure-deps
@@ -46,7 +48,7 @@ test: build
 	@cd $(BUILD) && ctest --output-on-failure --timeout 900 -j $(JOBS)
 
 run: build
-	@"$(py)" -m soilbag.paper --build $(BUILD) --np $(NP) $(RUN_ARGS)
+	@"$(py)" -m soilbag.paper --build $(BUILD) --np $(NP) --engine $(ENGINE) $(RUN_ARGS)
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD) $(BENCH_ARGS)

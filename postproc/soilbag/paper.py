@@ -27,7 +27,7 @@ from . import figures
 from .prep import PrepSummary, summarize
 from .progress import Progress
 from .report import write_report
-from .runner import ROOT, run_deck
+from .runner import ENGINES, ROOT, run_deck
 
 DECKS = ROOT / "decks"
 PHASES = {0: "-", 1: "preload", 2: "loading", 3: "hold at peak", 4: "unloading", 5: "hold at trough", 6: "done"}
@@ -51,7 +51,7 @@ def _fail(result, what: str) -> None:
 
 
 def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict,
-            geometry_args: list[str] = ()) -> Prepared:
+            geometry_args: list[str] = (), engine: str = "liggghts") -> Prepared:
     """Generates (soilbag.geometry with `geometry_args`) and prepares samples from
     `seed` on until one passes the fabric criterion (at most `tries`)."""
     rejected = []
@@ -71,7 +71,7 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
             return min(done / 4.0e5, 0.99), f"seed {s}: step {int(done)}, force ratio {v[3]:.1e}, p_soil {v[4]:.0f} Pa"
         prog = Progress(parse, label="sample preparation ")
         res = run_deck(DECKS / "sample_prep" / "in.sample_prep", folder, np=np_ranks, build=build, check=False,
-                       timeout=3600, variables={"libdir": DECKS / "lib", "out": folder, **extra}, on_line=prog.feed)
+                       timeout=3600, engine=engine, variables={"libdir": DECKS / "lib", "out": folder, **extra}, on_line=prog.feed)
         prog.close()
         if res.returncode != 0:
             _fail(res, "sample preparation")
@@ -86,7 +86,8 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
     return Prepared(folder, s, summary, rejected, time.monotonic() - start)
 
 
-def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, variables: dict, label: str) -> float:
+def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, variables: dict, label: str,
+           engine: str = "liggghts") -> float:
     folder.mkdir(parents=True, exist_ok=True)
 
     def parse(v):
@@ -94,7 +95,7 @@ def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, varia
         return pr, (f"cycle {c}, {PHASES.get(ph, ph)}, target {target / 1e3:.1f} kN/m, strain {strain:.3f}")
     prog = Progress(parse, label=label)
     res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=np_ranks, build=build, check=False,
-                   timeout=7200, on_line=prog.feed,
+                   timeout=7200, on_line=prog.feed, engine=engine,
                    variables={"libdir": DECKS / "lib", "out": folder, "restart": prep.folder / "soil_packed.restart",
                               "chainfile": prep.folder / "bag.chains", **variables})
     prog.close()
@@ -113,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--np", type=int, default=2, help="MPI ranks (default 2)")
     p.add_argument("--out", default=str(ROOT / "runs" / "main"), help="output folder")
-    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
+    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag (and lmp-soilbag)")
+    p.add_argument("--engine", choices=ENGINES, default="liggghts",
+                   help="the engine that runs the decks: liggghts (liggghts-soilbag) or lammps (lmp-soilbag)")
     p.add_argument("--seed", type=int, default=1, help="first seed of the sample generator")
     p.add_argument("--tries", type=int, default=5, help="samples to try for the fabric criterion")
     p.add_argument("--cycles", type=int, default=3)
@@ -127,15 +130,16 @@ def main(argv: list[str] | None = None) -> int:
     extra = dict(a.var)
     t0 = time.monotonic()
 
-    prep = prepare(out, a.seed, a.np, a.build, a.tries, extra)
+    prep = prepare(out, a.seed, a.np, a.build, a.tries, extra, engine=a.engine)
     test_vars = {"cycles": a.cycles, **extra}
     if a.rate:
         test_vars["rate"] = a.rate
     walls = {}
-    walls["smooth"] = cyclic(out / "cyclic_smooth", prep, a.np, a.build, test_vars, "cyclic test, smooth plates ")
+    walls["smooth"] = cyclic(out / "cyclic_smooth", prep, a.np, a.build, test_vars, "cyclic test, smooth plates ",
+                             engine=a.engine)
     if not a.no_friction:
         walls["friction"] = cyclic(out / "cyclic_friction", prep, a.np, a.build, {**test_vars, **FRICTION_CASE},
-                                   "cyclic test, plate friction 0.2 ")
+                                   "cyclic test, plate friction 0.2 ", engine=a.engine)
 
     runs = {k: an.Run.load(out / f"cyclic_{k}") for k in walls}
     figs = {
@@ -152,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     total = time.monotonic() - t0
     machine = f"{platform.node()}, {os.cpu_count()} cores"
     report = write_report(out / "report.md", prep, runs, walls, figs, soil_strength(), np_ranks=a.np,
-                          wall_total=total, machine=machine, variables=test_vars)
+                          wall_total=total, machine=machine, variables=test_vars, engine=a.engine)
     print(f"\nreport:  {report}")
     for name, path in figs.items():
         print(f"figure:  {path}")

@@ -14,6 +14,11 @@ from .biaxial import provenance_text
 from .metrics import table as cycle_table
 
 
+# the engine that ran the decks (soilbag.runner.ENGINES), as the report names it
+ENGINE_NAMES = {"liggghts": "LIGGGHTS 3.8 (build/liggghts-soilbag)",
+                "lammps": "LAMMPS 29 Sep 2021 (build/lmp-soilbag)"}
+
+
 def _verdict(ok: bool | None) -> str:
     return {True: "**reproduced**", False: "**not reproduced**", None: "**partly reproduced**"}[ok]
 
@@ -194,13 +199,14 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE) -> list[str]:
 
 
 def write_report(path: Path, prep, runs: dict[str, an.Run], walls: dict[str, float], figs: dict[str, Path],
-                 strength: dict | None, np_ranks: int, wall_total: float, machine: str, variables: dict) -> Path:
+                 strength: dict | None, np_ranks: int, wall_total: float, machine: str, variables: dict,
+                 engine: str = "liggghts") -> Path:
     run = runs["smooth"]
     g = run.geometry
     lines = [f"# Soilbag under cyclic compression: DEM against the paper's formulas",
              "",
              f"Made by `make run` (`python3 -m soilbag.paper`) on {time.strftime('%Y-%m-%d %H:%M')}, {machine}, "
-             f"{np_ranks} MPI rank(s). Total wall time {wall_total / 60:.1f} min (sample preparation "
+             f"{np_ranks} MPI rank(s), engine {ENGINE_NAMES.get(engine, engine)}. Total wall time {wall_total / 60:.1f} min (sample preparation "
              f"{prep.wall_time:.0f} s; cyclic tests: " + ", ".join(f"{k} {v:.0f} s" for k, v in walls.items()) + ").",
              "",
              "## The model",

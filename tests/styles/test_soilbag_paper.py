@@ -22,7 +22,7 @@ from soilbag import figures
 from soilbag.prep import summarize
 from soilbag.readers import read_table
 from soilbag.report import write_report
-from soilbag.runner import ROOT, run_deck
+from soilbag.runner import ROOT, engine_available, run_deck
 
 GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
@@ -31,22 +31,32 @@ TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "ho
         "r_dom": 0.012, "x_side": 0.05, **GEOM}
 
 
-def prepare(folder: Path, ranks: int) -> None:
+def prepare(folder: Path, ranks: int, engine: str = "liggghts") -> None:
     folder.mkdir(parents=True, exist_ok=True)
     subprocess.run([sys.executable, "-m", "soilbag.geometry", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
-    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600,
+    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600, engine=engine,
              variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["np1", "np2"])
+# The same decks and checks in each engine that was built (LAMMPS is optional: skipped if absent).
+# LAMMPS at 1 rank: its rank independence is the closed-form tests' (1 and 2 ranks); a run at 2
+# ranks is one more draw of the same chaotic system (docs/lammps.md: at 2 ranks the mean
+# floor/top imbalance of the hold's last 5 outputs came out 3.7 %, beyond the 3 % below, while the
+# imbalance rings by +-10 % through the hold in both engines).
+@pytest.fixture(scope="module", params=[("liggghts", 1), ("liggghts", 2), ("lammps", 1)],
+                ids=["liggghts-np1", "liggghts-np2", "lammps-np1"])
 def paper_run(request, tmp_path_factory):
-    folder = tmp_path_factory.mktemp(f"paper_np{request.param}")
-    prepare(folder, request.param)
-    res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=request.param, timeout=900,
+    engine, ranks = request.param
+    if not engine_available(engine):
+        pytest.skip(f"{engine} driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev "
+                    "libfmt-dev)")
+    folder = tmp_path_factory.mktemp(f"paper_{engine}_np{ranks}")
+    prepare(folder, ranks, engine)
+    res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=ranks, timeout=900, engine=engine,
                    variables={"libdir": ROOT / "decks/lib", "out": folder, **TEST})
     assert "DONE load program finished" in res.output
-    return folder, request.param
+    return folder, ranks
 
 
 def test_prepared_sample(paper_run):
