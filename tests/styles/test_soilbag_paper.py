@@ -21,7 +21,7 @@ from soilbag import analysis as an
 from soilbag import figures
 from soilbag.prep import summarize
 from soilbag.readers import read_table
-from soilbag.report import write_report
+from soilbag.report import ENGINE_NAMES, write_report
 from soilbag.runner import ROOT, engine_available, run_deck
 
 GEOM = {"B": 0.2, "H": 0.06, "d_bag": 0.005}
@@ -56,11 +56,11 @@ def paper_run(request, tmp_path_factory):
     res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=ranks, timeout=900, engine=engine,
                    variables={"libdir": ROOT / "decks/lib", "out": folder, **TEST})
     assert "DONE load program finished" in res.output
-    return folder, ranks
+    return folder, ranks, engine
 
 
 def test_prepared_sample(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     s = summarize(folder, **GEOM)
     assert s.force_ratio < 1e-4
     assert s.outside == 0
@@ -71,7 +71,7 @@ def test_prepared_sample(paper_run):
 
 
 def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
     d = run.data
     # quasi-static: over the end of the preload and the hold at the peak the floor carries what the top
@@ -94,7 +94,7 @@ def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
 
 
 def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
     d = read_table(folder / "cyclic.txt")
     sxx, syy = an.eq4_stress(run)
@@ -108,7 +108,7 @@ def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
 
 
 def test_snapshots_figures_and_report(paper_run, tmp_path):
-    folder, ranks = paper_run
+    folder, ranks, engine = paper_run
     run = an.Run.load(folder, an.Geometry(0.2, 0.06, 0.005, n_bonds=_bonds(folder)))
     assert sorted(run.snapshots) == [0, 1, 2, 3]
     contacts, atoms, bonds = run.snapshot(2)
@@ -127,8 +127,10 @@ def test_snapshots_figures_and_report(paper_run, tmp_path):
         seed, rejected, wall_time = 3, [], 0.0
         summary = summarize(folder, **GEOM)
     report = write_report(tmp_path / "report.md", Prep, {"smooth": run}, {"smooth": 1.0}, figs,
-                          {"phi_deg": 24.0, "c_Pa": 0.0, "provenance": "test value"}, ranks, 1.0, "test", {})
+                          {"phi_deg": 24.0, "c_Pa": 0.0, "provenance": "test value"}, ranks, 1.0, "test", {},
+                          engine=engine)
     text = report.read_text()
+    assert f"engine {ENGINE_NAMES[engine]}" in text
     for heading in ("## The paper's findings, tested", "## Tension at the load peaks", "## Per-cycle metrics"):
         assert heading in text
     assert "reproduced" in text

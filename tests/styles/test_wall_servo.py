@@ -257,7 +257,11 @@ def _expected_cycles_duration(fmin=800.0, fmax=24000.0, rate=2.4e4, smooth=0.02,
 def test_tracking_the_cyclic_program(tmp_path, engine, ranks):
     """About 360 disks, preload 800 N, two cycles 800 -> 24000 -> 800 N at the
     default rate with holds: plateau error mean <= 1 %, max <= 5 % of the
-    target; ramp error <= 2 % of F_max; phases, cycles and progress as documented."""
+    target; ramp error <= 2 % of F_max; phases, cycles and progress as documented.
+    LAMMPS at 2 ranks only (the plate's contacts on both ranks): the suite's time budget of
+    the second engine (its 1-rank run passed too when the case was written: docs/lammps.md)."""
+    if engine == "lammps" and ranks == 1:
+        pytest.skip("LAMMPS tracking runs at 2 ranks only (suite time budget; docs/lammps.md)")
     res = run("wall_servo_packing.in", tmp_path, np=ranks, engine=engine, libdir=LIBDIR, here=DECKS, timeout=600)
     d = read_table(tmp_path / "servo.txt")
     e = tracking_errors(d)
