@@ -33,7 +33,9 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#if SOILBAG_ENGINE_LIGGGHTS
 #include "fix_bag_chain_segments.h"
+#endif
 #include "group.h"
 #include "memory.h"
 #include "modify.h"
@@ -47,6 +49,9 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 namespace core = soilbag::core;
 
+// (inside LAMMPS_NS, so that fmt() below is found before the namespace fmt
+// that LAMMPS' headers bring into the global scope)
+namespace LAMMPS_NS {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -72,11 +77,12 @@ enum Entry {
 };
 
 }  // namespace
+}  // namespace LAMMPS_NS
 
 /* ---------------------------------------------------------------------- */
 
 FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
-    : Fix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
+    : soilbag::StyleFix(lmp, narg, arg), lambda_(1.0), thickness_(1.0), dt_warn_(0.5), local_every_(0), leak_every_(0),
       leak_groupbit_(0), leak_stretch_(-1.0), leak_error_(false), leak_fp_(nullptr),
       three_d_(domain->dimension == 3), creating_segments_(false), slots_(nullptr), slots_nmax_(0),
       periodic_(domain->xperiodic || domain->yperiodic || (three_d_ && domain->zperiodic)), stats_valid_(false),
@@ -178,8 +184,14 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       else fail(std::string("keyword 'leak_action' needs 'warn' or 'error', got '") + v + "'");
       iarg += 2;
     } else if (!std::strcmp(key, "segments")) {
+#if SOILBAG_ENGINE_LAMMPS
+      fail("keyword 'segments' is not available in the LAMMPS build yet (it needs LIGGGHTS' Fix::pre_delete and "
+           "Fix::extend_cut_ghost hooks; docs/lammps.md): run this deck with liggghts-soilbag");
+      const int n = 0;
+#else
       // the law is parsed and checked by fix bag/chain/segments (created in post_create)
       const int n = FixBagChainSegments::count_args(iarg + 1, narg, arg);
+#endif
       if (n == 0) fail("keyword 'segments' needs 'type T kn value [kt value] [mu value] [gamman value] [gammat value]'");
       segment_args_.assign(arg + iarg + 1, arg + iarg + 1 + n);
       iarg += 1 + n;
@@ -303,7 +315,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       for (int k = 0; k < 3; ++k) s[kDir3D + k] = dirs[3 * b + k];
       s[kLastLength] = lengths[b];
     }
-  comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
+  soilbag::reserve_exchange(this, lmp, kPerAtom + 1);
 
   scalar_flag = 1;
   vector_flag = 1;
@@ -366,11 +378,13 @@ void FixBagChain::create_segments() {
   creating_segments_ = false;
 }
 
+#if SOILBAG_ENGINE_LIGGGHTS
 void FixBagChain::pre_delete(bool) {
   if (segment_args_.empty()) return;
   const std::string sid = std::string(id) + "_segments";
   if (modify->find_fix(sid.c_str()) >= 0) modify->delete_fix(sid.c_str());
 }
+#endif
 
 FixBagChain::~FixBagChain() {
   atom->delete_callback(id, 0);
@@ -612,7 +626,7 @@ void FixBagChain::check_timestep() {
     const std::string text = "Fix bag/chain " + std::string(id) + ": the time step " + fmt(dt) + " s is above " +
                              fmt(dt_warn_) + " of the stable limit " + fmt(dt_limit_) + " s of the bond springs (" +
                              dt_what_ + ")";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
 }
 
@@ -741,7 +755,7 @@ void FixBagChain::check_leaks() {
     text += std::string(news_atoms.empty() ? "" : "; ") + std::to_string(news_bonds.size()) +
             " bond(s) stretched beyond the leak limit: " + listing(news_bonds);
   if (leak_error_) fail(text);
-  if (comm->me == 0) error->warning(FLERR, ("Fix bag/chain " + std::string(id) + ": " + text).c_str());
+  if (comm->me == 0) soilbag::warning(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + text);
   for (const auto &a : news_atoms) leaked_.push_back(a.first);
   for (const auto &b : news_bonds) stretched_.push_back(b.first);
   std::sort(leaked_.begin(), leaked_.end());
@@ -843,8 +857,8 @@ void FixBagChain::rebuild_work() {
     owned += own_i + own_j;
     const int slot_i = own_i ? find_slot(i, b) : -1, slot_j = own_j ? find_slot(j, b) : -1;
     if ((own_i && slot_i < 0) || (own_j && slot_j < 0))
-      error->one(FLERR, ("Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
-                         " has lost its state (internal error)").c_str());
+      soilbag::error_one(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
+                                     " has lost its state (internal error)");
     double r;
     if (i >= 0 && j >= 0) {
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
@@ -932,7 +946,7 @@ void FixBagChain::bond_loop(double dt) {
   if (last > 0 && (atom->x[last] != x + 3 * last || atom->v[last] != v + 3 * last ||
                    atom->omega[last] != omega + 3 * last || atom->f[last] != f + 3 * last ||
                    atom->torque[last] != torque + 3 * last))
-    error->one(FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
+    soilbag::error_one(lmp, FLERR, "Fix bag/chain: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
   // Local copies: the loop's stores (forces, state, work) cannot alias them, so
   // the compiler keeps the law in registers instead of reloading it per bond.
@@ -1411,7 +1425,7 @@ void FixBagChain::check_restart_ids() {
   if (!other.empty() && comm->me == 0) {
     const std::string text = std::string("Fix bag/chain ") + id + ": the restart file holds the state of a fix " +
                              other + " with this ID, not of a fix bag/chain; that state is not restored";
-    error->warning(FLERR, text.c_str());
+    soilbag::warning(lmp, FLERR, text);
   }
   const std::vector<std::string> ids = soilbag::restart_ids_of_style(lmp, style);
   if (ids.empty()) return;

@@ -20,10 +20,11 @@ FixStyle(bag/chain,FixBagChain)
 #include "fix.h"
 #include "parallel_bond.h"
 #include "soilbag_interactions.h"
+#include "soilbag_engine.h"
 
 namespace LAMMPS_NS {
 
-class FixBagChain : public Fix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
+class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource, public soilbag::StiffnessSource {
  public:
   FixBagChain(class LAMMPS *, int, char **);
   ~FixBagChain() override;
@@ -48,7 +49,9 @@ class FixBagChain : public Fix, public soilbag::InteractionSource, public soilba
   void *extract(const char *, int &) override;
   double memory_usage() override;
   void post_create() override;        // checks the restart's IDs, creates the segment contacts' fix (keyword 'segments')
+#if SOILBAG_ENGINE_LIGGGHTS
   void pre_delete(bool) override;     // and deletes it with this one
+#endif
 
   /// Bonds computed by this rank at the last force computation (kBond; A is
   /// the atom of lower ID, owned here; f is the force on A, dashpots included).

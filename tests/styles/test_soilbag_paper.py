@@ -8,10 +8,12 @@ bottom plate forces equal at the holds), the chain's series-spring identity
 containment (no soil disk outside its bag), the fabric and porosity from the
 dumped contacts and radii, and the paper's formulas (Eq. 4 against Eq. 4
 re-evaluated by hand from the outputs).  The geometry comes from the
-generator's scene description only: the decks get no -var B/H/d_bag.
+generator's scene description only: the decks get no -var B/H/d_bag.  The same
+decks and checks run in each engine that was built (LAMMPS is optional).
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -22,8 +24,9 @@ import pytest
 from soilbag.analysis import cyclic as an
 from soilbag.analysis.prep import summarize
 from soilbag.io.readers import read_table
-from soilbag.io.runner import ROOT, run_deck
+from soilbag.io.runner import ROOT, engine_available, run_deck
 from soilbag.presentation import figures
+from soilbag.presentation.post import engine_name
 from soilbag.presentation.report import write_report
 
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
@@ -32,26 +35,35 @@ TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "ho
         "r_dom": 0.012, "x_side": 0.05}
 
 
-def prepare(folder: Path, ranks: int) -> None:
+def prepare(folder: Path, ranks: int, engine: str = "liggghts") -> None:
     folder.mkdir(parents=True, exist_ok=True)
     subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
-    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600,
+    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600, engine=engine,
              variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["np1", "np2"])
+# LAMMPS at 1 rank: its rank independence is the closed-form tests' (1 and 2 ranks); a run at 2
+# ranks is one more draw of the same chaotic system (docs/lammps.md: at 2 ranks the mean
+# floor/top imbalance of the hold's last 5 outputs came out 3.7 %, beyond the 3 % below, while the
+# imbalance rings by +-10 % through the hold in both engines).
+@pytest.fixture(scope="module", params=[("liggghts", 1), ("liggghts", 2), ("lammps", 1)],
+                ids=["liggghts-np1", "liggghts-np2", "lammps-np1"])
 def paper_run(request, tmp_path_factory):
-    folder = tmp_path_factory.mktemp(f"paper_np{request.param}")
-    prepare(folder, request.param)
-    res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=request.param, timeout=900,
+    engine, ranks = request.param
+    if not engine_available(engine):
+        pytest.skip(f"{engine} driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev "
+                    "libfmt-dev)")
+    folder = tmp_path_factory.mktemp(f"paper_{engine}_np{ranks}")
+    prepare(folder, ranks, engine)
+    res = run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", folder, np=ranks, timeout=900, engine=engine,
                    variables={"libdir": ROOT / "decks/lib", "out": folder, **TEST})
     assert "DONE load program finished" in res.output
-    return folder, request.param
+    return folder, ranks, engine
 
 
 def test_prepared_sample(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     s = summarize(folder)
     assert s.force_ratio < 1e-4
     assert s.outside == 0 and s.leak_outside == 0 and s.leak_stretched == 0
@@ -62,7 +74,7 @@ def test_prepared_sample(paper_run):
 
 
 def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     run = an.Run.load(folder)
     assert run.geometry.n_bonds == _bonds(folder)
     d = run.data
@@ -86,7 +98,7 @@ def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
 
 
 def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
-    folder, _ = paper_run
+    folder, _, _ = paper_run
     run = an.Run.load(folder)
     d = read_table(folder / "cyclic.txt")
     sxx, syy = an.eq4_stress(run)
@@ -101,7 +113,7 @@ def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
 
 
 def test_snapshots_figures_and_report(paper_run, tmp_path):
-    folder, ranks = paper_run
+    folder, ranks, engine = paper_run
     run = an.Run.load(folder)
     assert sorted(run.snapshots) == [0, 1, 2, 3]
     contacts, atoms, bonds = run.snapshot(2)
@@ -123,6 +135,9 @@ def test_snapshots_figures_and_report(paper_run, tmp_path):
     for heading in ("## The paper's findings, tested", "## Tension at the load peaks", "## Per-cycle metrics"):
         assert heading in text
     assert "reproduced" in text
+    # the run record names the engine, and the reports name it from there
+    assert json.loads((folder / "run_soilbag_cyclic.json").read_text())["engine"] == engine
+    assert engine_name(engine).split()[0] == {"liggghts": "LIGGGHTS", "lammps": "LAMMPS"}[engine]
 
 
 def _bonds(folder: Path) -> int:

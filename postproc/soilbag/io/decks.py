@@ -153,15 +153,17 @@ def _number(s: str | None) -> float | None:
 
 
 def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
-              cwd: str | Path | None = None) -> DeckVariables:
+              cwd: str | Path | None = None, engine: str = "liggghts") -> DeckVariables:
     """The index variables of `deck` and of every file it includes (include
     paths resolved with the given and declared values, relative ones from the
-    run's folder `cwd`), with the values a run with `given` (-var name value) uses."""
+    run's folder `cwd`), with the values a run with `given` (-var name value) uses.
+    `engine` is the value the driver gives the variable engine (liggghts-soilbag:
+    liggghts, lmp-soilbag: lammps), which selects the includes decks/lib/<engine>/."""
     deck = Path(deck).resolve()
     base = Path(cwd) if cwd is not None else Path.cwd()
     g = {k: str(v) for k, v in (given or {}).items()}
     out = DeckVariables(deck, given=g)
-    r = _Resolver(g)
+    r = _Resolver({**g, "engine": engine})
 
     def walk(path: Path, depth: int = 0):
         if depth > 10 or path in out.files:

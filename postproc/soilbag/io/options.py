@@ -120,15 +120,19 @@ def folder_to_write(text: str) -> Path:
     return p
 
 
-def check_build(parser: argparse.ArgumentParser, build: str | os.PathLike | None, flag: str = "--build") -> None:
+def check_build(parser: argparse.ArgumentParser, build: str | os.PathLike | None, engine: str = "liggghts",
+                flag: str = "--build") -> None:
     """The driver the command will run exists (``<build>/liggghts-soilbag`` or
-    ``$SOILBAG_DRIVER``), else the parser's one-line error, before any work."""
-    from .runner import driver_path
-    path = driver_path(build)
+    ``$SOILBAG_DRIVER``; for LAMMPS ``<build>/lmp-soilbag`` or
+    ``$SOILBAG_LMP_DRIVER``), else the parser's one-line error, before any work."""
+    from .runner import DRIVERS, driver_path
+    path = driver_path(build, engine)
     if build is not None and not Path(build).is_dir():
-        parser.error(f"{flag} {build}: no such folder (the build folder holding liggghts-soilbag)")
+        parser.error(f"{flag} {build}: no such folder (the build folder holding {DRIVERS[engine]})")
     if not path.is_file() or not os.access(path, os.X_OK):
         how = "`make build` makes it" if build is None else f"is {flag} the build folder?"
+        if engine == "lammps":
+            how += "; the LAMMPS driver is built only when CMake finds LAMMPS (apt-get install lammps liblammps-dev libfmt-dev)"
         parser.error(f"the driver {path} does not exist or is not executable ({how})")
 
 

@@ -1,9 +1,13 @@
 """Run decks through the driver, under mpirun, from Python.
 
-One place knows how a deck is launched: the driver binary (``build/liggghts-soilbag``
-or ``$SOILBAG_DRIVER``) and the launcher ``scripts/soilbag-mpirun`` (which adds the
-flags this platform needs: ``--allow-run-as-root`` as root, ``--oversubscribe``).
-Tests, the main job and the benchmarks all call :func:`run_deck`.
+One place knows how a deck is launched: the driver binary of the engine
+(LIGGGHTS: ``build/liggghts-soilbag`` or ``$SOILBAG_DRIVER``; LAMMPS:
+``build/lmp-soilbag`` or ``$SOILBAG_LMP_DRIVER``) and the launcher
+``scripts/soilbag-mpirun`` (which adds the flags this platform needs:
+``--allow-run-as-root`` as root, ``--oversubscribe``).  Tests, the main job and
+the benchmarks all call :func:`run_deck`.  The driver itself sets the deck
+variable ``engine`` (liggghts or lammps) that selects the engine's lines of
+the decks (decks/lib/<engine>/).
 """
 from __future__ import annotations
 
@@ -25,12 +29,32 @@ TEXT = {"encoding": "utf-8", "errors": "replace"}
 ROOT = Path(os.environ.get("SOILBAG_ROOT", Path(__file__).resolve().parents[3]))
 
 
-def driver_path(build: str | os.PathLike | None = None) -> Path:
-    """The driver executable: ``$SOILBAG_DRIVER``, else ``<build>/liggghts-soilbag``."""
-    if build is None and os.environ.get("SOILBAG_DRIVER"):
-        return Path(os.environ["SOILBAG_DRIVER"])
-    path = Path(build or ROOT / "build") / "liggghts-soilbag"
+ENGINES = ("liggghts", "lammps")
+DRIVERS = {"liggghts": "liggghts-soilbag", "lammps": "lmp-soilbag"}
+DRIVER_ENV = {"liggghts": "SOILBAG_DRIVER", "lammps": "SOILBAG_LMP_DRIVER"}
+LOG_FILES = {"liggghts": "log.liggghts", "lammps": "log.lammps"}
+
+
+def check_engine(engine: str) -> str:
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    return engine
+
+
+def driver_path(build: str | os.PathLike | None = None, engine: str = "liggghts") -> Path:
+    """The driver executable of ``engine``: ``$SOILBAG_DRIVER`` (LIGGGHTS) or
+    ``$SOILBAG_LMP_DRIVER`` (LAMMPS; set but empty: not built), else
+    ``<build>/liggghts-soilbag`` or ``<build>/lmp-soilbag``."""
+    env = os.environ.get(DRIVER_ENV[check_engine(engine)])
+    if build is None and env is not None:
+        return Path(env) if env else Path("/nonexistent") / DRIVERS[engine]
+    path = Path(build or ROOT / "build") / DRIVERS[engine]
     return path if path.is_absolute() else (Path.cwd() / path)
+
+
+def engine_available(engine: str, build: str | os.PathLike | None = None) -> bool:
+    """Whether the driver of ``engine`` was built (LAMMPS is optional)."""
+    return driver_path(build, engine).is_file()
 
 
 def mpirun_path() -> Path:
@@ -46,6 +70,7 @@ class RunResult:
     cwd: Path
     wall_time: float
     command: list[str] = field(default_factory=list)
+    engine: str = "liggghts"
 
     @property
     def output(self) -> str:
@@ -53,7 +78,8 @@ class RunResult:
 
     @property
     def log(self) -> Path:
-        return self.cwd / "log.liggghts"
+        """The engine's log file (log.liggghts or log.lammps)."""
+        return self.cwd / LOG_FILES[self.engine]
 
     def errors(self) -> list[str]:
         """The engine's ERROR lines (all ranks)."""
@@ -78,10 +104,12 @@ def variables_from_pairs(pairs, what: str = "-var") -> dict[str, str]:
     return out
 
 
-def check_variables(deck: Path, variables: Mapping[str, object], cwd: Path, extra: Sequence[str] = ()):
+def check_variables(deck: Path, variables: Mapping[str, object], cwd: Path, extra: Sequence[str] = (),
+                    engine: str = "liggghts"):
     """The deck's declared variables (soilbag.io.decks.read_deck) with these
     values; DeckError for a name the deck and its includes do not declare, or a
-    name given twice (also through `extra` -var switches)."""
+    name given twice (also through `extra` -var switches).  ``engine`` is the
+    value the driver gives the variable ``engine`` (the engine's includes)."""
     from .decks import read_deck
     names = [str(n) for n in variables]
     extra = list(extra)
@@ -94,7 +122,10 @@ def check_variables(deck: Path, variables: Mapping[str, object], cwd: Path, extr
             raise DeckError(f"deck {deck.name}: -var {n} given twice: give each variable once (LIGGGHTS keeps the "
                             "first and ignores the second)")
         seen.add(n)
-    info = read_deck(deck, {str(k): v for k, v in variables.items()}, cwd)
+    if "engine" in names:
+        raise DeckError(f"deck {deck.name}: -var engine: the driver sets the variable engine ({engine}); "
+                        "choose the engine by its driver (--engine) instead")
+    info = read_deck(deck, {str(k): v for k, v in variables.items()}, cwd, engine=engine)
     unknown = info.unknown(names)
     if unknown:
         listed = ", ".join(sorted(info.declared))
@@ -128,8 +159,9 @@ def _commit() -> str:
 
 
 def command(deck: str | os.PathLike, np: int = 1, variables: Mapping[str, object] | None = None,
-            build: str | os.PathLike | None = None, extra: Sequence[str] = ()) -> list[str]:
-    cmd = [str(mpirun_path()), "-np", str(np), str(driver_path(build)), "-in", str(deck)]
+            build: str | os.PathLike | None = None, extra: Sequence[str] = (),
+            engine: str = "liggghts") -> list[str]:
+    cmd = [str(mpirun_path()), "-np", str(np), str(driver_path(build, engine)), "-in", str(deck)]
     for name, value in (variables or {}).items():
         cmd += ["-var", str(name), str(value)]
     return cmd + list(extra)
@@ -139,8 +171,9 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
              variables: Mapping[str, object] | None = None, build: str | os.PathLike | None = None,
              check: bool = True, timeout: float | None = 600,
              on_line: Callable[[str], None] | None = None, extra: Sequence[str] = (),
-             record: bool = True) -> RunResult:
-    """Runs ``deck`` with ``np`` ranks in folder ``cwd`` (created if needed).
+             record: bool = True, engine: str = "liggghts") -> RunResult:
+    """Runs ``deck`` with ``np`` ranks in folder ``cwd`` (created if needed),
+    through the driver of ``engine`` (liggghts or lammps).
 
     ``variables`` become ``-var name value`` switches; each name must be a
     variable the deck or its includes declare (``variable NAME index ...``),
@@ -154,8 +187,8 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
     cwd = Path(cwd)
     cwd.mkdir(parents=True, exist_ok=True)
     deck = Path(deck).resolve()
-    info = check_variables(deck, variables or {}, cwd, extra)
-    cmd = command(deck, np, variables, build, extra)
+    info = check_variables(deck, variables or {}, cwd, extra, engine)
+    cmd = command(deck, np, variables, build, extra, engine)
     start = time.monotonic()
     started = time.strftime("%Y-%m-%d %H:%M:%S")
     if on_line is None:
@@ -172,9 +205,10 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
                 on_line(line.rstrip("\n"))
             code = proc.wait(timeout=timeout)
         out, err = "".join(lines), ""
-    result = RunResult(code, out, err, cwd, time.monotonic() - start, cmd)
+    result = RunResult(code, out, err, cwd, time.monotonic() - start, cmd, engine)
     if record:
-        rec = {"deck": str(deck), "command": " ".join(str(c) for c in cmd), "np": np, "cwd": str(cwd.resolve()),
+        rec = {"deck": str(deck), "command": " ".join(str(c) for c in cmd), "np": np, "engine": engine,
+               "cwd": str(cwd.resolve()),
                "given": {str(k): str(v) for k, v in (variables or {}).items()}, "variables": info.record(),
                "declared_in": {n: _short(f) for n, f in info.declared.items()},
                "unresolved": info.unresolved, "started": started, "wall_s": result.wall_time, "returncode": code,
@@ -183,7 +217,7 @@ def run_deck(deck: str | os.PathLike, cwd: str | os.PathLike, np: int = 1,
         (cwd / record_name(deck)).write_text(json.dumps(rec, indent=1) + "\n")
     if check and code != 0:
         msgs = "\n".join(result.errors()) or result.output[-3000:]
-        raise DeckError(f"deck {deck.name} failed (exit {code}) with {np} rank(s):\n{msgs}")
+        raise DeckError(f"deck {deck.name} failed (exit {code}) with {np} rank(s) in {engine}:\n{msgs}")
     return result
 
 
@@ -199,24 +233,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("-np", type=positive_int, default=1, help="MPI ranks (1)")
     p.add_argument("--in", dest="folder", type=folder_to_write, default=".",
                    help="folder to run in (created; default: here)")
-    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
+    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag (and lmp-soilbag)")
+    p.add_argument("--engine", choices=ENGINES, default="liggghts",
+                   help="the engine: liggghts (liggghts-soilbag, default) or lammps (lmp-soilbag)")
     p.add_argument("vars", nargs="*", help="deck variables as name=value")
     a = p.parse_intermixed_args(argv)
     bad = [v for v in a.vars if "=" not in v or not v.split("=", 1)[0]]
     if bad:
         p.error(f"variables are name=value, got {' '.join(bad)}")
-    check_build(p, a.build)
+    check_build(p, a.build, a.engine)
     try:
         variables = variables_from_pairs((v.split("=", 1) for v in a.vars), "variable")
         from .decks import range_errors, read_deck
-        if "libdir" not in variables and "libdir" in read_deck(a.deck, {}, ROOT).declared:
+        if "libdir" not in variables and "libdir" in read_deck(a.deck, {}, ROOT, engine=a.engine).declared:
             variables["libdir"] = str(ROOT / "decks" / "lib")   # the package's includes from any folder
-        check_variables(Path(a.deck).resolve(), variables, Path(a.folder))
+        check_variables(Path(a.deck).resolve(), variables, Path(a.folder), engine=a.engine)
         errors = range_errors(a.deck, variables, a.folder)
         if errors:
             p.error("; ".join(errors))
         res = run_deck(a.deck, Path(a.folder), a.np, variables, build=a.build, check=False, on_line=print,
-                       timeout=None)
+                       timeout=None, engine=a.engine)
     except DeckError as e:
         p.error(str(e))
     return res.returncode

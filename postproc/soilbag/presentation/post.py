@@ -77,6 +77,17 @@ def _prep_of(run: an.Run) -> PrepSummary | None:
     return summarize(folder) if (folder / "prep_state.txt").exists() else None
 
 
+# the engine that ran the decks (soilbag.io.runner.ENGINES), as the reports name it
+ENGINE_NAMES = {"liggghts": "LIGGGHTS 3.8 (build/liggghts-soilbag)",
+                "lammps": "LAMMPS 29 Sep 2021 (build/lmp-soilbag)"}
+
+
+def engine_name(engine: str | None) -> str:
+    """The report's name of an engine; a record without one ran in LIGGGHTS (the
+    only engine before the LAMMPS driver)."""
+    return ENGINE_NAMES.get(engine or "liggghts", str(engine))
+
+
 def post_main(folder: Path, strength: dict | None = None, with_figures: bool = True,
               made_by: str | None = None) -> dict[str, Path]:
     """The main job's report, figures and summary from its folder (main.json)."""
@@ -88,7 +99,8 @@ def post_main(folder: Path, strength: dict | None = None, with_figures: bool = T
     walls = main.get("walls", {})
     if made_by is None:
         made_by = (f"Made by `{main.get('command', 'python3 -m soilbag run')}` on {main.get('date', '?')}, "
-                   f"{main.get('machine', '?')}, {main.get('np', '?')} MPI rank(s). Total wall time "
+                   f"{main.get('machine', '?')}, {main.get('np', '?')} MPI rank(s), engine "
+                   f"{engine_name(main.get('engine'))}. Total wall time "
                    f"{main.get('wall_total_s', 0) / 60:.1f} min (" +
                    ", ".join(f"{k} {v:.0f} s" for k, v in walls.items()) + "). Post-processed by "
                    f"`python3 -m soilbag post {folder}` on {time.strftime('%Y-%m-%d %H:%M')}.")
@@ -106,8 +118,8 @@ def post_cyclic(folder: Path, strength: dict | None = None, with_figures: bool =
     prep = _prep_of(run)
     figs = make_figures(runs, folder) if with_figures else {}
     rec = run.record
-    made_by = (f"Run `{rec['command']}` ({rec['started']}, {rec['np']} rank(s), {rec['wall_s']:.0f} s, exit "
-               f"{rec['returncode']}). " if rec else
+    made_by = (f"Run `{rec['command']}` ({rec['started']}, {rec['np']} rank(s), engine "
+               f"{engine_name(rec.get('engine'))}, {rec['wall_s']:.0f} s, exit {rec['returncode']}). " if rec else
                "No run record (run_soilbag_cyclic.json): the deck ran without `python3 -m soilbag deck`, so the "
                "variables it used are not known beyond its outputs. ")
     made_by += f"Post-processed by `python3 -m soilbag post {folder}` on {time.strftime('%Y-%m-%d %H:%M')}."

@@ -31,7 +31,7 @@ from pathlib import Path
 from ..analysis.prep import PrepSummary, summarize
 from ..io.options import (Parser, check_build, existing_file, folder_to_write, fraction, guarded,
                           nonnegative_int, positive_float, positive_int)
-from ..io.runner import ROOT, DeckError, run_deck, variables_from_pairs
+from ..io.runner import ENGINES, ROOT, DeckError, run_deck, variables_from_pairs
 from ..model.calibration import soil_strength
 from ..presentation.post import MAIN_FILE, post_main
 from ..presentation.progress import Progress
@@ -114,6 +114,10 @@ def _fail(result, what: str) -> None:
     raise SystemExit(f"{what} failed (exit {result.returncode}):\n{msg}")
 
 
+# the engine of this job's decks (--engine; the run records name it too)
+ENGINE = {"name": "liggghts"}
+
+
 def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, extra: dict,
             geometry_args: list[str] = (), state: "RunState | None" = None) -> Prepared:
     """Generates (soilbag.io.generator with `geometry_args`) and prepares samples from
@@ -148,6 +152,7 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
             return min(done / 4.0e5, 0.99), f"seed {s}: step {int(done)}, force ratio {v[3]:.1e}, p_soil {v[4]:.0f} Pa"
         prog = Progress(parse, label="sample preparation ")
         res = run_deck(DECKS / "sample_prep" / "in.sample_prep", folder, np=np_ranks, build=build, check=False,
+                       engine=ENGINE["name"],
                        timeout=3600, variables={"libdir": DECKS / "lib", "out": folder, **extra}, on_line=prog.feed)
         prog.close()
         if res.returncode != 0:
@@ -191,6 +196,7 @@ def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, varia
         return pr, (f"cycle {c}, {PHASES.get(ph, ph)}, target {target / 1e3:.1f} kN/m, strain {strain:.3f}")
     prog = Progress(parse, label=label)
     res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=np_ranks, build=build, check=False,
+                   engine=ENGINE["name"],
                    timeout=7200, on_line=prog.feed,
                    variables={"libdir": DECKS / "lib", "out": folder, "scenedir": prep.folder, **variables})
     prog.close()
@@ -259,7 +265,9 @@ def main(argv: list[str] | None = None) -> int:
                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--np", type=positive_int, default=2, help="MPI ranks (default 2)")
     p.add_argument("--out", type=folder_to_write, default=str(ROOT / "runs" / "main"), help="output folder")
-    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
+    p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag (and lmp-soilbag)")
+    p.add_argument("--engine", choices=ENGINES, default="liggghts",
+                   help="the engine that runs the decks: liggghts (liggghts-soilbag, default) or lammps (lmp-soilbag)")
     p.add_argument("--seed", type=nonnegative_int, default=1, help="first seed of the sample generator")
     p.add_argument("--tries", type=positive_int, default=5, help="samples to try for the fabric criterion")
     p.add_argument("--cycles", type=positive_int, default=3)
@@ -294,13 +302,14 @@ def main(argv: list[str] | None = None) -> int:
     errors = option_errors(a, geometry_args, prep_vars, test_vars)
     if errors:
         p.error("; ".join(errors))
-    check_build(p, a.build)
+    check_build(p, a.build, a.engine)
+    ENGINE["name"] = a.engine
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     command = "python3 -m soilbag run " + " ".join(sys.argv[1:] if argv is None else argv)
 
     # restart points: the options that define the results (not --build, --out, --fresh)
-    options = {"np": a.np, "seed": a.seed, "tries": a.tries, "no_friction": a.no_friction,
+    options = {"np": a.np, "engine": a.engine, "seed": a.seed, "tries": a.tries, "no_friction": a.no_friction,
                "generator_args": geometry_args, "prep_variables": {k: str(v) for k, v in prep_vars.items()},
                "test_variables": {k: str(v) for k, v in test_vars.items()}}
     state = RunState.open(out, options, a.fresh)
@@ -317,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
     if state.data.get("resumed"):
         total = sum(walls.values())     # the blocks' own wall times, over the sessions
     main_record = {"kind": "soilbag main job", "command": command, "date": time.strftime("%Y-%m-%d %H:%M"),
-                   "machine": f"{platform.node()}, {os.cpu_count()} cores", "np": a.np,
+                   "machine": f"{platform.node()}, {os.cpu_count()} cores", "np": a.np, "engine": a.engine,
                    "generator_args": geometry_args, "test_variables": {k: str(v) for k, v in test_vars.items()},
                    "prep": {"folder": prep.folder.name, "seed": prep.seed, "rejected": prep.rejected},
                    "cases": cases, "walls": walls, "wall_total_s": total,
