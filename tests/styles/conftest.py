@@ -21,7 +21,8 @@ def run(deck: str, folder: Path, np: int = 1, check: bool = True, timeout: float
         engine: str = "liggghts", **variables) -> RunResult:
     """Runs tests/styles/decks/<deck> with ``np`` ranks in ``folder`` through
     the driver of ``engine`` (decks include decks/lib: ``libdir`` is set)."""
-    variables.setdefault("libdir", LIBDIR)
+    if "variable libdir " in (DECKS / deck).read_text():
+        variables.setdefault("libdir", LIBDIR)
     return run_deck(DECKS / deck, folder, np=np, variables=variables, check=check, timeout=timeout, engine=engine)
 
 

@@ -100,7 +100,7 @@ def test_bond_beyond_the_default_limit_admits_the_smallest_particle(tmp_path, en
     strain = math.hypot(s, v * step * DT) / s - 1
     assert f"at strain {strain:.6g} " in w
     # the largest bond strain at every check: the two stretched bonds, hypot(s, v t)/s - 1
-    th = read_thermo(tmp_path / "log.liggghts")[-1]
+    th = thermo_blocks(tmp_path)[-1]  # either engine's log
     expected = np.hypot(s, v * th["Step"] * DT) / s - 1
     np.testing.assert_allclose(th["bag[17]"], expected, rtol=1e-9, atol=1e-12)
     # two records at the step of the warning: bond 1 (atoms 1-2) and bond 180 (atoms 180-1), midpoints
