@@ -489,9 +489,9 @@ def test_pair_no_counts_no_contacts(tmp_path):
     assert out["r1_particles"][-1] == 2 and out["r1_solid"][-1] > 0
 
 
-def test_example_deck_writes_its_documented_columns(tmp_path):
+def test_example_deck_writes_its_documented_columns(tmp_path, engine):
     from soilbag.runner import ROOT, run_deck
-    run_deck(ROOT / "decks" / "stress_region" / "in.stress_region", tmp_path, np=1,
+    run_deck(ROOT / "decks" / "stress_region" / "in.stress_region", tmp_path, np=1, engine=engine,
              variables={"libdir": ROOT / "decks" / "lib", "steps": 2000, "every": 1000, "out": tmp_path})
     d = read_table(tmp_path / "stress.txt")
     names = [f"{dom}_{c}" for dom in ("left", "middle", "right", "whole")
