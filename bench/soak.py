@@ -69,10 +69,25 @@ class RssSampler(threading.Thread):
         return None
 
     def run(self):
-        while not self.stop.wait(self.period):
-            got = {p: r for p in self.pids() if (r := self.rss(p)) is not None}
-            if got:
-                self.samples.append((time.monotonic() - self.t0, got))
+        with open(self.folder + "/rss.txt", "w") as f:
+            f.write("# t[s] rss_total[kB] rss_of_each_rank[kB]...\n")
+            while not self.stop.wait(self.period):
+                got = {p: r for p in self.pids() if (r := self.rss(p)) is not None}
+                if got:
+                    t = time.monotonic() - self.t0
+                    self.samples.append((t, got))
+                    f.write(f"{t:.3f} {sum(got.values())} " + " ".join(str(got[k]) for k in sorted(got)) + "\n")
+                    f.flush()
+
+
+def read_rss(path: Path) -> list[tuple[float, dict[int, int]]]:
+    """The samples of an rss.txt (t, total, each rank) as RssSampler keeps them."""
+    out = []
+    for line in path.read_text().splitlines():
+        w = line.split()
+        if w and not w[0].startswith("#") and len(w) > 2:
+            out.append((float(w[0]), {k: int(v) for k, v in enumerate(w[2:])}))
+    return out
 
 
 def memory_summary(samples) -> dict:
@@ -103,11 +118,16 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=positive_int, default=1)
     p.add_argument("--out", type=folder_to_write, default=str(ROOT / "runs" / "soak"))
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
+    p.add_argument("--report-only", action="store_true",
+                   help="no run: the report of the soak in --out as far as it got (a soak stopped before its end: "
+                        "the complete cycles)")
+    p.add_argument("--rss", default=None, help="with --report-only: the RSS samples (default <out>/cyclic/rss.txt)")
     g = p.add_argument_group("the sample (soilbag.io.generator; the paper's bag unless given)")
     for flag, typ, what in GENERATOR_OPTIONS:
         g.add_argument(flag, type=typ, default=None, help=what)
     a = p.parse_args(argv)
-    check_build(p, a.build)
+    if not a.report_only:
+        check_build(p, a.build)
     out = Path(a.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     geometry_args = []
@@ -115,44 +135,64 @@ def main(argv=None) -> int:
         v = getattr(a, flag[2:].replace("-", "_"))
         if v is not None:
             geometry_args += [flag, str(v)]
-    start = time.monotonic()
-    load0 = os.getloadavg()
-    prep = prepare(out, a.seed, a.np, a.build, 1, {}, geometry_args)
     folder = out / "cyclic"
-    folder.mkdir(parents=True, exist_ok=True)
-    sampler = RssSampler(driver_path(a.build).resolve(), folder)
-    sampler.start()
+    if a.report_only:
+        if not (folder / "cyclic.txt").is_file():
+            p.error(f"--report-only: {folder / 'cyclic.txt'}: no such file (run the soak first)")
+        rss_file = Path(a.rss) if a.rss else folder / "rss.txt"
+        samples = read_rss(rss_file) if rss_file.is_file() else []
+        log = (folder / "log.liggghts").read_text(errors="replace")
+        run_info = json.loads((folder / "run_soilbag_cyclic.json").read_text()) if (
+            folder / "run_soilbag_cyclic.json").is_file() else {}
+        wall = cyclic_wall = float(run_info.get("wall_s") or (samples[-1][0] if samples else 0.0))
+        load0 = load1 = os.getloadavg()
+        seed = a.seed
+    else:
+        start = time.monotonic()
+        load0 = os.getloadavg()
+        prep = prepare(out, a.seed, a.np, a.build, 1, {}, geometry_args)
+        seed = prep.seed
+        folder.mkdir(parents=True, exist_ok=True)
+        sampler = RssSampler(driver_path(a.build).resolve(), folder)
+        sampler.start()
 
-    def parse(v):
-        return v[3], f"cycle {int(v[1])}, {PHASES.get(int(v[2]), v[2])}, strain {v[6]:.3f}"
-    prog = Progress(parse, label="soak, cyclic test ")
-    res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=a.np, build=a.build, check=False,
-                   timeout=None, on_line=prog.feed,
-                   variables={"libdir": DECKS / "lib", "out": folder, "scenedir": prep.folder, "cycles": a.cycles,
-                              "energy": 1, "snapshots": 0})
-    prog.close()
-    sampler.stop.set()
-    sampler.join()
-    wall = time.monotonic() - start
-    load1 = os.getloadavg()
-    if res.returncode != 0:
-        print("\n".join(res.errors()) or res.output[-2000:], file=sys.stderr)
-        raise SystemExit(f"the cyclic test failed (exit {res.returncode})")
+        def parse(v):
+            return v[3], f"cycle {int(v[1])}, {PHASES.get(int(v[2]), v[2])}, strain {v[6]:.3f}"
+        prog = Progress(parse, label="soak, cyclic test ")
+        res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=a.np, build=a.build, check=False,
+                       timeout=None, on_line=prog.feed,
+                       variables={"libdir": DECKS / "lib", "out": folder, "scenedir": prep.folder,
+                                  "cycles": a.cycles, "energy": 1, "snapshots": 0})
+        prog.close()
+        sampler.stop.set()
+        sampler.join()
+        samples = sampler.samples
+        wall, cyclic_wall = time.monotonic() - start, res.wall_time
+        load1 = os.getloadavg()
+        if res.returncode != 0:
+            print("\n".join(res.errors()) or res.output[-2000:], file=sys.stderr)
+            raise SystemExit(f"the cyclic test failed (exit {res.returncode})")
+        log = res.output
 
     cyc = read_table(folder / "cyclic.txt")
     en = read_table(folder / "energy.txt")
+    finished = len(cyc["progress[-]"]) > 0 and cyc["progress[-]"][-1] >= 1
     by_step = {int(s): k for k, s in enumerate(cyc["step[-]"])}
+    n = min(len(en["step[-]"]), len(cyc["step[-]"]))
+    en = {k: v[:n] for k, v in en.items()}
     rows = [by_step[int(s)] for s in en["step[-]"]]
     balance = energy_balance(en, cyc["cycle[-]"][rows])
-    atoms = [int(line.split(" with ")[1].split()[0]) for line in res.output.splitlines()
+    if not finished:
+        balance = balance[:-1]        # the cycle the run was stopped in is not complete
+    atoms = [int(line.split(" with ")[1].split()[0]) for line in log.splitlines()
              if line.startswith("Loop time") and " with " in line]
-    mem = memory_summary(sampler.samples)
+    mem = memory_summary(samples)
     per_cycle = []
+    rss = [sum(s[1].values()) for s in samples]
     for b in balance:
         idx = [k for k, c in enumerate(cyc["cycle[-]"]) if int(c) == b.cycle]
         t_end = float(cyc["t[s]"][idx[-1]])
-        rss = [sum(s[1].values()) for s in sampler.samples]
-        # RSS at the end of the cycle: the sample nearest in wall time to the cycle's share of the run
+        # RSS at the end of the cycle: the sample nearest in wall time to the cycle's share of the rows
         frac = (idx[-1] + 1) / len(cyc["t[s]"])
         k = min(len(rss) - 1, int(frac * len(rss))) if rss else None
         per_cycle.append({"cycle": b.cycle, "t_end[s]": t_end, "W_plate[J/m]": b.work, "dKE[J/m]": b.d_kinetic,
@@ -167,15 +207,22 @@ def main(argv=None) -> int:
     summary = {"command": "bench/soak.py " + " ".join(sys.argv[1:] if argv is None else argv),
                "date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.node()}, {os.cpu_count()} cores",
                "load_average_start": load0, "load_average_end": load1, "np": a.np, "cycles": a.cycles,
-               "generator_args": geometry_args, "seed": prep.seed, "wall_s": wall, "cyclic_wall_s": res.wall_time,
+               "finished": bool(finished), "cycles_complete": len(per_cycle),
+               "generator_args": geometry_args, "seed": seed, "wall_s": wall, "cyclic_wall_s": cyclic_wall,
                "atoms_per_block": {"min": min(atoms), "max": max(atoms), "blocks": len(atoms)} if atoms else {},
                "memory": mem, "cycles_table": per_cycle}
     (out / "soak.json").write_text(json.dumps(summary, indent=1) + "\n")
     worst = max(abs(c["relative_imbalance[-]"]) for c in per_cycle)
-    lines = [f"# Soak: {a.cycles} cycles of the paper's cyclic test",
-             "", f"`{summary['command']}`, {summary['date']}, {summary['machine']}, {a.np} ranks, load average "
-             f"{load0[0]:.1f} at the start and {load1[0]:.1f} at the end; wall time {wall / 60:.1f} min "
-             f"(cyclic test {res.wall_time / 60:.1f} min).", "",
+    title = (f"# Soak: {a.cycles} cycles of the paper's cyclic test" if finished else
+             f"# Soak: {len(per_cycle)} of {a.cycles} cycles of the paper's cyclic test (stopped in cycle "
+             f"{int(cyc['cycle[-]'][-1])}; the complete cycles below)")
+    lines = [title,
+             "", (f"`{summary['command']}`, {summary['date']}, {summary['machine']}: the report of the run in "
+                  f"{folder} as far as it got (the RSS samples span {mem.get('t_end_s', 0) / 60:.1f} min)."
+                  if a.report_only else
+                  f"`{summary['command']}`, {summary['date']}, {summary['machine']}, {a.np} ranks, load average "
+                  f"{load0[0]:.1f} at the start and {load1[0]:.1f} at the end; wall time {wall / 60:.1f} min "
+                  f"(cyclic test {cyclic_wall / 60:.1f} min)."), "",
              f"* atoms in every one of the {len(atoms)} run blocks: {min(atoms)}..{max(atoms)} "
              "(the deck stops on a lost atom: thermo_modify lost error)" if atoms else "* no run block",
              f"* largest |imbalance| / plate work of a cycle: {worst:.2e}",
