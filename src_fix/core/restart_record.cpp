@@ -91,5 +91,27 @@ double peratom_checksum(const double *v, int n, long atom_id) {
   return static_cast<double>(h);
 }
 
+int peratom_seal(double *buf, int n, RecordStyle style, int version, long atom_id) {
+  buf[0] = n + 3;
+  buf[1] = peratom_tag(style, version);
+  buf[n + 2] = peratom_checksum(buf + 2, n, atom_id);
+  return n + 3;
+}
+
+int peratom_offset(const double *row, int store, int nth) {
+  int m = 0;
+  for (int k = 0; k < nth; ++k) {
+    const double len = m < store ? row[m] : -1.0;
+    if (!(len >= 1.0 && len <= store)) return store;
+    m += static_cast<int>(len);
+  }
+  return m;
+}
+
+bool peratom_sound(const double *r, int room, RecordStyle style, int version, int n, long atom_id) {
+  return r && n >= 0 && room >= n + 3 && r[0] == n + 3.0 && r[1] == peratom_tag(style, version) &&
+         r[n + 2] == peratom_checksum(r + 2, n, atom_id);
+}
+
 }  // namespace core
 }  // namespace soilbag

@@ -50,6 +50,22 @@ double peratom_tag(RecordStyle style, int version);
 /// Last value of a per-atom record: 32-bit FNV-1a hash of its n values and the atom ID.
 double peratom_checksum(const double *v, int n, long atom_id);
 
+// A per-atom record is [length = n + 3, tag, body (n values), checksum], in a
+// row of the engine's per-atom restart store where every record starts with
+// its length.
+
+/// Writes length, tag and checksum around the n body values already at
+/// buf + 2; returns the record's length.
+int peratom_seal(double *buf, int n, RecordStyle style, int version, long atom_id);
+
+/// Offset of the nth record (0-based) in a row of `store` values; `store` if
+/// the lengths before it are damaged (then no record fits there).
+int peratom_offset(const double *row, int store, int nth);
+
+/// Whether the `room` values at r hold a sound record of `style` in `version`
+/// for atom `atom_id` with an n-value body (length, tag and checksum agree).
+bool peratom_sound(const double *r, int room, RecordStyle style, int version, int n, long atom_id);
+
 }  // namespace core
 }  // namespace soilbag
 

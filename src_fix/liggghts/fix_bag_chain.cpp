@@ -1322,10 +1322,7 @@ int FixBagChain::unpack_exchange(int nlocal, double *buf) {
 // Per-atom record: [length, tag, number of slots, slot data ..., checksum].
 int FixBagChain::pack_restart(int i, double *buf) {
   const int m = pack_exchange(i, buf + 2);
-  buf[0] = m + 3;
-  buf[1] = core::peratom_tag(core::RecordStyle::kBagChain, kRecordVersion);
-  buf[m + 2] = core::peratom_checksum(buf + 2, m, static_cast<long>(atom->tag[i]));
-  return m + 3;
+  return core::peratom_seal(buf, m, core::RecordStyle::kBagChain, kRecordVersion, static_cast<long>(atom->tag[i]));
 }
 
 // Checks the record before it becomes bond state: its length, tag and
@@ -1334,19 +1331,13 @@ int FixBagChain::pack_restart(int i, double *buf) {
 void FixBagChain::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
   const int store = atom->nextra_store;
-  int m = 0;
-  for (int k = 0; k < nth; ++k) {
-    const double len = m < store ? extra[nlocal][m] : -1.0;
-    if (!(len >= 1.0 && len <= store)) { m = store; break; }
-    m += static_cast<int>(len);
-  }
+  const int m = core::peratom_offset(extra[nlocal], store, nth);
   const int tag = atom->tag[nlocal];
   const double *r = m + 4 <= store ? &extra[nlocal][m] : nullptr;
   const double used = r ? r[2] : -1.0;
   const int n = 1 + static_cast<int>(used) * kSlot;  // values under the checksum
-  bool sound = r && r[1] == core::peratom_tag(core::RecordStyle::kBagChain, kRecordVersion) &&
-               (used == 0.0 || used == 1.0 || used == 2.0) && r[0] == 3.0 + n && m + 3 + n <= store &&
-               r[2 + n] == core::peratom_checksum(r + 2, n, static_cast<long>(tag));
+  bool sound = r && (used == 0.0 || used == 1.0 || used == 2.0) &&
+               core::peratom_sound(r, store - m, core::RecordStyle::kBagChain, kRecordVersion, n, static_cast<long>(tag));
   for (int sl = 0; sound && sl < static_cast<int>(used); ++sl) {
     const double *q = r + 3 + sl * kSlot;
     for (int k = 0; sound && k < kSlot; ++k) sound = std::isfinite(q[k]);

@@ -748,10 +748,8 @@ int FixBagChainSegments::unpack_exchange(int nlocal, double *buf) {
 // (the package's per-atom format, src_fix/core/restart_record.h).
 int FixBagChainSegments::pack_restart(int i, double *buf) {
   const int m = pack_exchange(i, buf + 2);
-  buf[0] = m + 3;
-  buf[1] = core::peratom_tag(core::RecordStyle::kBagChainSegments, kRestartVersion);
-  buf[m + 2] = core::peratom_checksum(buf + 2, m, static_cast<long>(atom->tag[i]));
-  return m + 3;
+  return core::peratom_seal(buf, m, core::RecordStyle::kBagChainSegments, kRestartVersion,
+                            static_cast<long>(atom->tag[i]));
 }
 
 // Checks the record before it becomes contact history: its length, tag and
@@ -760,20 +758,14 @@ void FixBagChainSegments::unpack_restart(int nlocal, int nth) {
   if (!history_) return;  // the run before had tangential springs, this one has none
   double **extra = atom->extra;
   const int store = atom->nextra_store;
-  int m = 0;
-  for (int k = 0; k < nth; ++k) {
-    const double len = m < store ? extra[nlocal][m] : -1.0;
-    if (!(len >= 1.0 && len <= store)) { m = store; break; }
-    m += static_cast<int>(len);
-  }
+  const int m = core::peratom_offset(extra[nlocal], store, nth);
   const int tag = atom->tag[nlocal];
   const double *r = m + 4 <= store ? &extra[nlocal][m] : nullptr;
   const double used = r ? r[2] : -1.0;
-  bool sound = r && used >= 0.0 && used <= kMaxRec && used == std::floor(used) &&
-               r[1] == core::peratom_tag(core::RecordStyle::kBagChainSegments, kRestartVersion);
+  bool sound = r && used >= 0.0 && used <= kMaxRec && used == std::floor(used);
   const int n = sound ? 1 + static_cast<int>(used) * kRec : 0;  // values under the checksum
-  sound = sound && r[0] == 3.0 + n && m + 3 + n <= store &&
-          r[2 + n] == core::peratom_checksum(r + 2, n, static_cast<long>(tag));
+  sound = sound && core::peratom_sound(r, store - m, core::RecordStyle::kBagChainSegments, kRestartVersion, n,
+                                       static_cast<long>(tag));
   for (int k = 0; sound && k < n; ++k) sound = std::isfinite(r[2 + k]);
   if (!sound)
     soilbag::StyleArgs(lmp, "Fix", "bag/chain/segments", id)

@@ -758,25 +758,17 @@ int FixWallServo::unpack_exchange(int nlocal, double *buf) {
 
 // Per-atom record: [6, tag, shear x y z, checksum].
 int FixWallServo::pack_restart(int i, double *buf) {
-  buf[0] = 6;
-  buf[1] = core::peratom_tag(core::RecordStyle::kWallServo, kRecordVersion);
   for (int k = 0; k < 3; ++k) buf[2 + k] = shear_[i][k];
-  buf[5] = core::peratom_checksum(buf + 2, 3, static_cast<long>(atom->tag[i]));
-  return 6;
+  return core::peratom_seal(buf, 3, core::RecordStyle::kWallServo, kRecordVersion, static_cast<long>(atom->tag[i]));
 }
 
 void FixWallServo::unpack_restart(int nlocal, int nth) {
   double **extra = atom->extra;
   const int store = atom->nextra_store;
-  int m = 0;
-  for (int k = 0; k < nth; ++k) {
-    const double len = m < store ? extra[nlocal][m] : -1.0;
-    if (!(len >= 1.0 && len <= store)) { m = store; break; }
-    m += static_cast<int>(len);
-  }
+  const int m = core::peratom_offset(extra[nlocal], store, nth);
   const double *r = m + 6 <= store ? &extra[nlocal][m] : nullptr;
-  const bool sound = r && r[0] == 6.0 && r[1] == core::peratom_tag(core::RecordStyle::kWallServo, kRecordVersion) &&
-                     r[5] == core::peratom_checksum(r + 2, 3, static_cast<long>(atom->tag[nlocal]));
+  const bool sound = core::peratom_sound(r, store - m, core::RecordStyle::kWallServo, kRecordVersion, 3,
+                                         static_cast<long>(atom->tag[nlocal]));
   if (!sound)
     soilbag::StyleArgs(lmp, "Fix", kStyle, id)
         .fail_one("the restart file's per-atom record of atom ID " + std::to_string(atom->tag[nlocal]) +

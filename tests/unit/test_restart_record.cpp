@@ -107,3 +107,31 @@ TEST(RestartRecord, PeratomChecksumCoversValuesAndAtom) {
   EXPECT_NE(sum, peratom_checksum(w.data(), 3, 17));
   EXPECT_EQ(sum, std::floor(sum));                     // an integer, exact as a double
 }
+
+// Per-atom records in the engine's layout: sealed records are found by their
+// offset in a row and judged sound; a changed value, length, style or atom is not.
+TEST(RestartRecord, PeratomSealOffsetAndSoundness) {
+  std::vector<double> row(32, 0.0);
+  // first record: 2 body values of wall/servo; second: 4 of bag/chain
+  row[2] = 1.5, row[3] = -2.5;
+  const int n1 = peratom_seal(row.data(), 2, RecordStyle::kWallServo, 1, 7);
+  EXPECT_EQ(n1, 5);
+  for (int k = 0; k < 4; ++k) row[n1 + 2 + k] = 0.25 * k;
+  const int n2 = peratom_seal(row.data() + n1, 4, RecordStyle::kBagChain, 1, 7);
+  EXPECT_EQ(n2, 7);
+  const int store = n1 + n2;
+  EXPECT_EQ(peratom_offset(row.data(), store, 0), 0);
+  EXPECT_EQ(peratom_offset(row.data(), store, 1), n1);
+  const double *r = row.data() + n1;
+  EXPECT_TRUE(peratom_sound(r, store - n1, RecordStyle::kBagChain, 1, 4, 7));
+  EXPECT_FALSE(peratom_sound(r, store - n1, RecordStyle::kBagChain, 1, 4, 8));      // another atom
+  EXPECT_FALSE(peratom_sound(r, store - n1, RecordStyle::kWallServo, 1, 4, 7));     // another style
+  EXPECT_FALSE(peratom_sound(r, store - n1, RecordStyle::kBagChain, 2, 4, 7));      // another version
+  EXPECT_FALSE(peratom_sound(r, store - n1, RecordStyle::kBagChain, 1, 3, 7));      // another length
+  EXPECT_FALSE(peratom_sound(r, store - n1 - 1, RecordStyle::kBagChain, 1, 4, 7));  // cut short
+  EXPECT_FALSE(peratom_sound(nullptr, store, RecordStyle::kBagChain, 1, 4, 7));
+  row[n1 + 3] += 1e-12;                                                            // a changed value
+  EXPECT_FALSE(peratom_sound(r, store - n1, RecordStyle::kBagChain, 1, 4, 7));
+  row[0] = -1.0;                                                                   // a damaged length before it
+  EXPECT_EQ(peratom_offset(row.data(), store, 1), store);
+}
