@@ -117,6 +117,8 @@ void bond_elastic_3d(const BondLaw &law, const BondSection &s, double r0, const 
     if (sigma >= law.sigma_c || tau >= law.tau_c) {
       for (int i = 0; i < 3; ++i) st.fs[i] = st.m[i] = 0.0;
       rep.broke = true;
+      rep.sigma = sigma;
+      rep.tau = tau;
       return;
     }
   }

@@ -89,6 +89,8 @@ struct BondReport {
   double length = 0.0;   ///< centre distance r (m)
   bool slack = false;    ///< tension-only bond with r < r0: carries nothing
   bool broke = false;    ///< the strength was reached now: the bond is gone
+  double sigma = 0.0;    ///< when it broke: the tensile stress sigma of the failure criterion (Pa)
+  double tau = 0.0;      ///< when it broke: the shear stress tau of the failure criterion (Pa)
 };
 
 /// Elastic energy stored in a bond's springs (J; J/m in 2D), from its report:
@@ -160,6 +162,8 @@ inline void bond_elastic_2d(const BondLaw &law, const BondSection &s, double r0,
     if (sigma >= law.sigma_c || tau >= law.tau_c) {
       st.fs = st.m = 0.0;
       rep.broke = true;
+      rep.sigma = sigma;
+      rep.tau = tau;
       return;
     }
   }

@@ -133,8 +133,10 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       iarg += 2;
     } else if (!std::strcmp(key, "strength")) {
       args.need(iarg, narg, 2, key, "'sigma_c tau_c'");
-      law_.sigma_c = positive("strength sigma_c", arg[iarg + 1]);
-      law_.tau_c = positive("strength tau_c", arg[iarg + 2]);
+      // 'none': no limit of that kind (a fabric that tears in tension only); inf is not a value
+      law_.sigma_c = std::strcmp(arg[iarg + 1], "none") ? positive("strength sigma_c", arg[iarg + 1]) : kInf;
+      law_.tau_c = std::strcmp(arg[iarg + 2], "none") ? positive("strength tau_c", arg[iarg + 2]) : kInf;
+      if (!law_.breakable()) fail("keyword 'strength none none' gives no strength: drop the keyword for unbreakable bonds");
       iarg += 3;
     } else if (!std::strcmp(key, "damping")) {
       args.need(iarg, narg, 1, key, "a value");
@@ -331,7 +333,9 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
                      "# fix bag/chain %s: leak events (the first detection of each particle or bond)\n"
                      "# kind 1: a particle of group '%s' whose centre is outside every closed chain (id: its atom ID;"
                      " x y: its centre); kind 2: a bond beyond its leak limit (id: bond index; id1 id2: its atoms in"
-                     " chain order; x y: its midpoint; strain and limit: (r - r0)/r0)\n"
+                     " chain order; x y: its midpoint; strain and limit: (r - r0)/r0); kind 3: a bond broke (id: bond index; id1"
+                     " id2: its atoms; x y: its midpoint; strain: (r - r0)/r0 at the break; limit: sigma/sigma_c at the"
+                     " break, below 1 when it broke in shear)\n"
                      "# step[-] kind[-] id[-] id1[-] id2[-] x[m] y[m] strain[-] limit[-]\n",
                      id, leak_group_.c_str());
         std::fflush(leak_fp_);
@@ -717,6 +721,8 @@ void FixBagChain::check_leaks() {
   const std::vector<double> atoms_all = gather(atoms_out), bonds_all = gather(bonds_out);
   leak_count_[0] = static_cast<double>(atoms_all.size() / 3);
   leak_count_[1] = static_cast<double>(bonds_all.size() / 4);
+  report_breaks(gather(breaks_));
+  breaks_.clear();
   if (atoms_all.empty() && bonds_all.empty()) return;
 
   // the new findings, in ID / bond order (identical on every rank)
@@ -760,6 +766,33 @@ void FixBagChain::check_leaks() {
   for (const auto &b : news_bonds) stretched_.push_back(b.first);
   std::sort(leaked_.begin(), leaked_.end());
   std::sort(stretched_.begin(), stretched_.end());
+}
+
+// The bonds that broke since the last check (every rank holds all): a record each
+// in the leak file (kind 3, in step and bond order) and a warning naming them.  A
+// break is the modelled tearing of the fabric, not a fault: never an error.
+void FixBagChain::report_breaks(const std::vector<double> &all) {
+  if (all.empty()) return;
+  std::vector<std::pair<std::pair<double, int>, size_t>> order;  // ((step, bond), offset)
+  for (size_t k = 0; k < all.size(); k += 7) order.push_back({{all[k + 1], static_cast<int>(all[k])}, k});
+  std::sort(order.begin(), order.end());
+  std::string text;
+  for (size_t n = 0; n < order.size(); ++n) {
+    const double *e = &all[order[n].second];
+    const int b = static_cast<int>(e[0]);
+    const double ratio = law_.sigma_c < kInf ? e[5] / law_.sigma_c : 0.0;
+    if (leak_fp_)
+      std::fprintf(leak_fp_, "%ld 3 %d %d %d %.12g %.12g %.12g %.12g\n", static_cast<long>(e[1]), b + 1,
+                   atoms_[bonds_[b].pa], atoms_[bonds_[b].pb], e[2], e[3], e[4], ratio);
+    if (n < 5)
+      text += std::string(n ? "; " : "") + bond_name(b) + " at step " + std::to_string(static_cast<long>(e[1])) +
+              " (strain " + fmt(e[4]) + ", " + (e[5] >= law_.sigma_c ? "tension" : "shear") + ")";
+  }
+  if (order.size() > 5) text += "; and " + std::to_string(order.size() - 5) + " more";
+  if (leak_fp_) std::fflush(leak_fp_);
+  if (comm->me == 0)
+    soilbag::warning(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + std::to_string(order.size()) +
+                                     " bond(s) broke: " + text);
 }
 
 // One line per new finding in the leak file (rank 0), sorted by kind and ID.
@@ -859,20 +892,28 @@ void FixBagChain::rebuild_work() {
     if ((own_i && slot_i < 0) || (own_j && slot_j < 0))
       soilbag::error_one(lmp, FLERR, "Fix bag/chain " + std::string(id) + ": " + bond_name(b) +
                                      " has lost its state (internal error)");
-    double r;
-    if (i >= 0 && j >= 0) {
-      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      min_image(d);
-      r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    } else {  // the partner is out of reach: judge by the length at the last update
-      r = own_i ? slots_[i][slot_i * kSlot + kLastLength] : slots_[j][slot_j * kSlot + kLastLength];
-    }
-    if (r - cut > worst.value) worst = {r - cut, static_cast<int>(b)};
-    if (i < 0 || j < 0) {
-      missing = std::max(missing, static_cast<int>(b) + 1);
-      continue;
+    // A broken bond constrains nothing: its atoms may drift apart, beyond the
+    // ghost cutoff and onto ranks that do not see each other (a torn bag opens).
+    // It stays in the work list of the ranks owning its atoms, so that the owner
+    // of the lower ID still reports it (counts, per-bond rows), partner or not.
+    const bool broken = (own_i ? slots_[i][slot_i * kSlot + kBrokenFlag] : slots_[j][slot_j * kSlot + kBrokenFlag]) != 0.0;
+    if (!broken) {
+      double r;
+      if (i >= 0 && j >= 0) {
+        double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+        min_image(d);
+        r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      } else {  // the partner is out of reach: judge by the length at the last update
+        r = own_i ? slots_[i][slot_i * kSlot + kLastLength] : slots_[j][slot_j * kSlot + kLastLength];
+      }
+      if (r - cut > worst.value) worst = {r - cut, static_cast<int>(b)};
+      if (i < 0 || j < 0) {
+        missing = std::max(missing, static_cast<int>(b) + 1);
+        continue;
+      }
     }
     Work w{};
+    w.flags = broken ? kFlagBroken : 0;
     w.i = i;
     w.j = j;
     w.slot_i = slot_i;
@@ -928,6 +969,13 @@ void FixBagChain::setup_pre_force(int) {
 void FixBagChain::pre_force(int) {
   if (neighbor->ago == 0) rebuild_work();
   compute_bonds(update->dt);
+}
+
+// A bond broke in this step (rank-local, on the rank reporting it): kept until the
+// next leak check, which writes it to the leak file and names it (collective).
+void FixBagChain::note_break(int bond, double xm, double ym, const core::BondReport &rep) {
+  breaks_.insert(breaks_.end(), {static_cast<double>(bond), static_cast<double>(update->ntimestep), xm, ym,
+                                 rep.length / r0_[bond] - 1.0, rep.sigma, rep.tau});
 }
 
 void FixBagChain::compute_bonds(double dt) {
@@ -992,6 +1040,8 @@ void FixBagChain::bond_loop(double dt) {
       const core::BondForce3D out = core::bond_step_3d(law, sec, w.r0, q, dt, damped ? &dp : nullptr, st);
       for (int k = 0; k < 3; ++k) s[kShear3D + k] = st.fs[k], s[kMoment3D + k] = st.m[k], s[kDir3D + k] = st.n[k];
       rep = out.report;
+      if (rep.broke && w.slot_i >= 0)
+        note_break(w.bond, xi[0] + 0.5 * q.d[0], xi[1] + 0.5 * q.d[1], rep);
       s[kBrokenFlag] = rep.broke ? 1.0 : 0.0;
       s[kLastLength] = rep.length;
       if (twin) std::memcpy(twin + 1, s + 1, (kSlot - 1) * sizeof(double));
@@ -1026,6 +1076,7 @@ void FixBagChain::bond_loop(double dt) {
         core::bond_damping_2d(law, dp, q, out);
       }
       rep = out.report;
+      if (rep.broke && w.slot_i >= 0) note_break(w.bond, xi[0] + 0.5 * q.dx, xi[1] + 0.5 * q.dy, rep);
       const double broken = rep.broke ? 1.0 : 0.0;
       s[kBrokenFlag] = broken;
       s[kLastLength] = rep.length;
@@ -1067,6 +1118,10 @@ void FixBagChain::ensure_stats() {
     rep.shear = w.shear;
     rep.moment = w.moment;
     rep.twist = w.twist;
+    if (w.flags & kFlagBroken) {  // carries nothing; its partner may be out of reach
+      p[2] = 1.0;
+      continue;
+    }
     const double ra = radius[w.i], rb = radius[w.j];
     p[0] = w.tension;
     p[1] = core::bond_energy(law_, three_d_ ? core::bond_section_3d(ra, rb, lambda_)
@@ -1075,7 +1130,8 @@ void FixBagChain::ensure_stats() {
     p[3] = (w.flags & kFlagSlack) ? 1.0 : 0.0;
   }
   MPI_Allreduce(mine.data(), all.data(), 4 * nb, MPI_DOUBLE, MPI_SUM, world);
-  const std::vector<double> g = gather_atoms();
+  gathered_ = gather_atoms();
+  const std::vector<double> &g = gathered_;
 
   struct Acc {
     double tsum = 0.0, tmin = kInf, tmax = -kInf, intact = 0.0, length = 0.0, length0 = 0.0, area = 0.0,
@@ -1186,9 +1242,12 @@ void FixBagChain::fill_local() {
   for (const Work &w : work_) {
     if (!w.reports()) continue;
     const Bond &b = bonds_[w.bond];
-    double d[3] = {x[w.j][0] - x[w.i][0], x[w.j][1] - x[w.i][1], x[w.j][2] - x[w.i][2]};
+    // a broken bond's partner may be out of this rank's reach: the gathered centres
+    const double *xi = w.i >= 0 ? x[w.i] : &gathered_[7 * (bonds_[w.bond].lo_first ? b.pa : b.pb)];
+    const double *xj = w.j >= 0 ? x[w.j] : &gathered_[7 * (bonds_[w.bond].lo_first ? b.pb : b.pa)];
+    double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
     min_image(d);
-    const double mid[3] = {x[w.i][0] + 0.5 * d[0], x[w.i][1] + 0.5 * d[1], x[w.i][2] + 0.5 * d[2]};
+    const double mid[3] = {xi[0] + 0.5 * d[0], xi[1] + 0.5 * d[1], xi[2] + 0.5 * d[2]};
     const double *centre = &vector_[chain_count() > 1 ? kBlock * (b.chain + 1) : 0];
     double *row = array_local[r++];
     row[0] = w.bond + 1;

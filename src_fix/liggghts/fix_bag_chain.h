@@ -139,6 +139,11 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   std::vector<double> leak_length_;  // per bond: length above which it counts as over-stretched
   std::vector<char> in_chain_;     // by atom ID: belongs to a chain (not tested against the polygons)
   std::vector<int> leaked_, stretched_;  // already reported (atom IDs, bond indices; sorted)
+  // bonds broken since the last leak check, this rank's: 7 doubles each (bond index,
+  // step, midpoint x y, strain, sigma, tau at the break)
+  std::vector<double> breaks_;
+  std::vector<double> gathered_;  // chain atoms' centres etc. of the last statistics (gather_atoms)
+  void note_break(int bond, double xm, double ym, const soilbag::core::BondReport &rep);
   double leak_count_[kLeakEntries];
   std::string leak_file_;          // per-event records (keyword leak_file; "": none)
   FILE *leak_fp_;                  // open on rank 0
@@ -174,6 +179,7 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   void check_chain_ids();
   void init_leak_check();
   void check_leaks();
+  void report_breaks(const std::vector<double> &all);
   void record_leaks(const std::vector<double> &atoms, const std::vector<double> &bonds);
 };
 

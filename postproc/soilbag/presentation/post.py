@@ -7,6 +7,8 @@ FOLDER is one of
   job writes them;
 * a cyclic-test folder (decks/soilbag_cyclic: cyclic.txt): report.md, figures and
   summary.json of that run, with its prepared sample when the run record names it;
+* a failure-test folder (decks/soilbag_failure: failure.txt): report.md (the peak,
+  the tear, the strength formula beside it), failure_summary.json and figures;
 * a preparation folder (decks/sample_prep: prep_state.txt): report.md and
   summary.json of the sample.
 
@@ -43,10 +45,13 @@ def kind(folder: Path) -> str:
         return "main"
     if (folder / "cyclic.txt").exists():
         return "cyclic"
+    if (folder / "failure.txt").exists():
+        return "failure"
     if (folder / "prep_state.txt").exists():
         return "prep"
     raise SceneError(f"{folder}: no outputs to post-process (main.json of `python3 -m soilbag run`, cyclic.txt of "
-                     "decks/soilbag_cyclic or prep_state.txt of decks/sample_prep)")
+                     "decks/soilbag_cyclic, failure.txt of decks/soilbag_failure or prep_state.txt of "
+                     "decks/sample_prep)")
 
 
 def make_figures(runs: dict[str, an.Run], out: Path) -> dict[str, Path]:
@@ -149,6 +154,9 @@ def post(folder: str | Path, with_figures: bool = True) -> dict[str, Path]:
         return post_main(folder, soil_strength(), with_figures)
     if k == "cyclic":
         return post_cyclic(folder, soil_strength(), with_figures)
+    if k == "failure":
+        from ..analysis.failure import post_failure
+        return post_failure(folder)
     return post_prep(folder)
 
 
@@ -157,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python3 -m soilbag post", description=__doc__,
                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder", type=existing_folder,
-                   help="a run folder: the main job's, a cyclic test's or a preparation's")
+                   help="a run folder: the main job's, a cyclic test's, a failure test's or a preparation's")
     p.add_argument("--no-figures", action="store_true", help="tables, report and summary only")
     a = p.parse_args(argv)
     start = time.monotonic()
