@@ -27,7 +27,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench soak stability biaxial study clean help
+.PHONY: all run test deps configure build bench soak stability biaxial study failure clean help
 
 all: build
 
@@ -76,6 +76,12 @@ biaxial: build
 study: build
 	@"$(py)" -m soilbag study run --no-resolution --build $(BUILD)
 	@"$(py)" -m soilbag study report --build $(BUILD)
+
+# Soilbags compressed to failure against the paper's strength formula (docs/failure.md):
+# 3 aspect ratios x 3 seeds x 3 fabric strengths, a stiff fabric and a rate check, two runs
+# side by side at 1 rank each (resumable; about 20 minutes on 2 cores)
+failure: build
+	@"$(py)" -m soilbag failure --build $(BUILD) --out runs/failure $(FAILURE_ARGS)
 
 clean:
 	rm -rf $(BUILD) runs

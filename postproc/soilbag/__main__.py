@@ -9,6 +9,7 @@
     biaxial    the biaxial tests of the soil alone: phi_s, c_s (``make biaxial``)
     stability  the stiff and extreme cases (``make stability``)
     study      error against run time of the cyclic test (``make study``)
+    failure    bags compressed to failure against the strength formula (``make failure``)
 """
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ COMMANDS = {
     "biaxial": ("soilbag.studies.biaxial", "the biaxial tests of the soil alone: phi_s, c_s (make biaxial)"),
     "stability": ("soilbag.studies.stability", "the stiff and extreme cases (make stability)"),
     "study": ("soilbag.studies.accuracy", "error against run time of the cyclic test (make study)"),
+    "failure": ("soilbag.studies.failure", "bags compressed to failure against the strength formula (make failure)"),
 }
 
 
