@@ -1,14 +1,15 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, clean, help.
+# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, failure, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
 #            SIZE (stability cases: small or full, default small),
 #            ENGINE (the engine of `make run`: liggghts, default, or lammps: build/lmp-soilbag),
 #            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old"),
-#            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100").
+#            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100"),
+#            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1").
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)

@@ -95,3 +95,19 @@ def test_shape_dimensions_start_at_b_h():
     assert (B1, H1) == pytest.approx((0.4, 0.1))
     B1, H1 = f.shape_dimensions(0.2, R0, L0)
     assert H1 == pytest.approx(0.08) and B1 > 0.4
+
+
+def test_eq7_strength_is_matsuokas_limit_formula():
+    """With c_s = 0, sigma_1f = Kp sigma_3 + 2 c_T sqrt(Kp) (c_T from Eq. 7) is
+    Matsuoka et al. (2003)'s sigma_1f = Kp sigma_3 + 2 T (Kp/H - 1/B), which
+    follows from Eq. 4 and sigma_1s = Kp sigma_3s by hand (the identity the
+    failure report's prediction (c) rests on; soilbag.analysis.failure)."""
+    from soilbag.analysis.failure import matsuoka_limit
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        phi = np.radians(rng.uniform(10, 45))
+        T, B, H, s3 = rng.uniform(10, 5e4), rng.uniform(0.1, 1.0), rng.uniform(0.03, 0.3), rng.uniform(0, 1e5)
+        kp = (1 + np.sin(phi)) / (1 - np.sin(phi))
+        by_hand = kp * s3 + 2 * T * (kp / H - 1 / B)
+        assert f.strength(s3, 0.0, f.tension_cohesion(T, B, H, phi), phi) == pytest.approx(by_hand, rel=1e-12)
+        assert matsuoka_limit(s3, T, B, H, phi) == pytest.approx(by_hand, rel=1e-12)

@@ -45,6 +45,7 @@ def must(deck, var, value, allowed):
 CYC, PREP, THR = "soilbag_cyclic/in.soilbag_cyclic", "sample_prep/in.sample_prep", "extreme/in.threshold"
 BAG, DAMP = "bag_demo/in.bag_demo", "damping_demo/in.damping_demo"
 SERVO, STRESS, BIAX = "servo_compression/in.servo_compression", "stress_region/in.stress_region", "biaxial/in.biaxial"
+FAIL = "soilbag_failure/in.soilbag_failure"
 R12 = (1, 2)
 
 CASES = [
@@ -110,6 +111,14 @@ CASES = [
       must("stress_region", "every", "9000", "an integer >= 1 and <= steps = 8000"), every=9000),
     c("stress_region rule", STRESS, must("stress_region", "rule", "center", "one of contact, centres, pfc"),
       rule="center"),
+    # the failure test: the fabric strength is the user's (the paper gives none): missing is an error
+    c("failure T_f missing", FAIL, must("soilbag_failure", "T_f", "none", "a finite number > 0"), R12, True),
+    c("failure T_f inf", FAIL, must("soilbag_failure", "T_f", "inf", "a finite number > 0"), scene=True, T_f="inf"),
+    c("failure eps_max 1", FAIL, must("soilbag_failure", "eps_max", "1", "a finite number > 0 and < 1"), scene=True,
+      T_f=1000, eps_max=1),
+    c("failure every not dividing the block", FAIL,
+      must("soilbag_failure", "every", "3000", "an integer >= 1 and a divisor of 10000"), scene=True, T_f=1000,
+      every=3000),
     c("biaxial sigma3 0", BIAX, must("biaxial", "sigma3", "0", "a finite number > 0"), R12, True, sigma3=0),
     c("biaxial every not dividing the block", BIAX,
       must("biaxial", "every", "300", "an integer and a divisor of block = 2000 and a divisor of stage_steps = 1000"),

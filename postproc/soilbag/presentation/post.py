@@ -104,7 +104,9 @@ def post_main(folder: Path, strength: dict | None = None, with_figures: bool = T
     walls = main.get("walls", {})
     if made_by is None:
         made_by = (f"Made by `{main.get('command', 'python3 -m soilbag run')}` on {main.get('date', '?')}, "
-                   f"{main.get('machine', '?')}, {main.get('np', '?')} MPI rank(s), engine "
+                   f"{main.get('machine', '?')}, {main.get('np', '?')} MPI rank(s)" +
+                   (f" (the cyclic cases side by side, {main.get('case_np')} rank(s) each)"
+                    if main.get("side_by_side") else "") + ", engine "
                    f"{engine_name(main.get('engine'))}. Total wall time "
                    f"{main.get('wall_total_s', 0) / 60:.1f} min (" +
                    ", ".join(f"{k} {v:.0f} s" for k, v in walls.items()) + "). Post-processed by "

@@ -24,7 +24,9 @@ import platform
 import shutil
 import subprocess
 import sys
+import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -98,15 +100,38 @@ class RunState:
         return state
 
     def save(self, **changes) -> None:
-        self.data.update(changes)
-        if self.path is None:
-            return
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w") as f:
-            f.write(json.dumps(self.data, indent=1) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
+        with _SAVE_LOCK:            # cases that run side by side save from their threads
+            self.data.update(changes)
+            if self.path is None:
+                return
+            tmp = self.path.with_name(self.path.name + ".tmp")
+            with open(tmp, "w") as f:
+                f.write(json.dumps(self.data, indent=1) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.path)
+
+
+_SAVE_LOCK = threading.Lock()
+
+
+class _Lines:
+    """A stream for a Progress among several at once: never a terminal (one line per
+    step of progress instead of a line redrawn in place), one writer at a time."""
+    lock = threading.Lock()
+
+    def __init__(self, stream=sys.stdout):
+        self.stream = stream
+
+    def isatty(self) -> bool:
+        return False
+
+    def write(self, text: str) -> None:
+        with self.lock:
+            self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def _fail(result, what: str) -> None:
@@ -179,7 +204,7 @@ def prepare(out: Path, seed: int, np_ranks: int, build: str | None, tries: int, 
 
 
 def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, variables: dict, label: str,
-           state: RunState | None = None, case: str = "") -> float:
+           state: RunState | None = None, case: str = "", stream=None) -> float:
     """One cyclic test in `folder`; with a `state`, a case finished before (a restart
     point) is kept, and one interrupted half-way is run again from its start
     (its folder emptied first, so no output of the interrupted run remains)."""
@@ -194,7 +219,7 @@ def cyclic(folder: Path, prep: Prepared, np_ranks: int, build: str | None, varia
     def parse(v):
         c, ph, pr, target, strain = int(v[1]), int(v[2]), v[3], v[4], v[6]
         return pr, (f"cycle {c}, {PHASES.get(ph, ph)}, target {target / 1e3:.1f} kN/m, strain {strain:.3f}")
-    prog = Progress(parse, label=label)
+    prog = Progress(parse, label=label, stream=stream or sys.stdout)
     res = run_deck(DECKS / "soilbag_cyclic" / "in.soilbag_cyclic", folder, np=np_ranks, build=build, check=False,
                    engine=ENGINE["name"],
                    timeout=7200, on_line=prog.feed,
@@ -222,6 +247,20 @@ GENERATOR_OPTIONS = [("--B", positive_float, "bag width (centreline), m (default
 
 PREP_DECK = DECKS / "sample_prep" / "in.sample_prep"
 TEST_DECK = DECKS / "soilbag_cyclic" / "in.soilbag_cyclic"
+
+
+def side_by_side(choice: str, np_ranks: int, ncases: int) -> bool:
+    """Whether the cyclic cases run at the same time, each on np/ncases ranks:
+    `yes` when the ranks divide among the cases, `auto` likewise (the cases are
+    independent and their cost is not divided evenly by more ranks: two cases at 1
+    rank each on 2 cores beat them one after the other at 2 ranks), never `no`."""
+    if choice == "no" or ncases < 2:
+        return False
+    fits = np_ranks % ncases == 0
+    if choice == "yes" and not fits:
+        raise SystemExit(f"--side-by-side yes: {np_ranks} rank(s) do not divide among {ncases} cases; "
+                         f"give --np {ncases * max(1, np_ranks // ncases)}")
+    return fits
 
 
 def split_variables(extra: dict[str, str], materials: str | os.PathLike | None = None) -> tuple[dict, dict]:
@@ -273,6 +312,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cycles", type=positive_int, default=3)
     p.add_argument("--rate", type=positive_float, default=None, help="loading rate, N/s per metre (deck default)")
     p.add_argument("--no-friction", action="store_true", help="skip the plate-friction case (Fig. 12)")
+    p.add_argument("--side-by-side", choices=("auto", "yes", "no"), default="auto",
+                   help="run the two cyclic cases at the same time, each on half the ranks (auto: when --np is "
+                        "even and both cases run; docs/paper_test.md has the measured gain)")
     p.add_argument("--fresh", action="store_true",
                    help="start again from scratch: ignore the restart points of an interrupted run in --out")
     p.add_argument("--var", nargs=2, action="append", default=[], metavar=("NAME", "VALUE"),
@@ -310,18 +352,29 @@ def main(argv: list[str] | None = None) -> int:
 
     # restart points: the options that define the results (not --build, --out, --fresh)
     options = {"np": a.np, "engine": a.engine, "seed": a.seed, "tries": a.tries, "no_friction": a.no_friction,
+               "side_by_side": a.side_by_side,
                "generator_args": geometry_args, "prep_variables": {k: str(v) for k, v in prep_vars.items()},
                "test_variables": {k: str(v) for k, v in test_vars.items()}}
     state = RunState.open(out, options, a.fresh)
     prep = prepare(out, a.seed, a.np, a.build, a.tries, prep_vars, geometry_args, state)
     walls = {"sample preparation": prep.wall_time}
     cases = {"smooth": "cyclic_smooth"}
-    walls["smooth"] = cyclic(out / "cyclic_smooth", prep, a.np, a.build, test_vars, "cyclic test, smooth plates ",
-                             state, "smooth")
+    runs = [("smooth", test_vars, "cyclic test, smooth plates ")]
     if not a.no_friction:
         cases["friction"] = "cyclic_friction"
-        walls["friction"] = cyclic(out / "cyclic_friction", prep, a.np, a.build, friction,
-                                   f"cyclic test, plate friction {friction['mu_bw']} ", state, "friction")
+        runs.append(("friction", friction, f"cyclic test, plate friction {friction['mu_bw']} "))
+    together = side_by_side(a.side_by_side, a.np, len(runs))
+    case_np = a.np // len(runs) if together else a.np
+    if together:
+        print(f"the {len(runs)} cyclic cases side by side, {case_np} rank(s) each (--side-by-side {a.side_by_side})")
+        with ThreadPoolExecutor(max_workers=len(runs)) as pool:
+            futures = {name: pool.submit(cyclic, out / cases[name], prep, case_np, a.build, v, label, state, name,
+                                         _Lines()) for name, v, label in runs}
+            for name, fut in futures.items():
+                walls[name] = fut.result()
+    else:
+        for name, v, label in runs:
+            walls[name] = cyclic(out / cases[name], prep, a.np, a.build, v, label, state, name)
     total = time.monotonic() - t0
     if state.data.get("resumed"):
         total = sum(walls.values())     # the blocks' own wall times, over the sessions
@@ -329,7 +382,8 @@ def main(argv: list[str] | None = None) -> int:
                    "machine": f"{platform.node()}, {os.cpu_count()} cores", "np": a.np, "engine": a.engine,
                    "generator_args": geometry_args, "test_variables": {k: str(v) for k, v in test_vars.items()},
                    "prep": {"folder": prep.folder.name, "seed": prep.seed, "rejected": prep.rejected},
-                   "cases": cases, "walls": walls, "wall_total_s": total,
+                   "cases": cases, "walls": walls, "wall_total_s": total, "side_by_side": together,
+                   "case_np": case_np,
                    "resumed": state.data.get("resumed", 0)}
     (out / MAIN_FILE).write_text(json.dumps(main_record, indent=1) + "\n")
     paths = post_main(out, soil_strength())
