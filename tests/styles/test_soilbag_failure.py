@@ -106,16 +106,18 @@ def test_post_reports_the_peak_and_the_formula(failure_run):
     # the predictions, by hand from the table at the peak row
     pred = summary["predicted"]
     k = int(np.argmin(np.abs(run.strain - summary["strain_at_peak[-]"])))
-    phi = math.radians(json.loads((ROOT / "postproc/soilbag/data/soil_strength.json").read_text())["phi_deg"])
-    B1, H1 = run.data["width[m]"][k], run.data["height[m]"][k]
-    assert pred["limit"] == pytest.approx(matsuoka_limit(0.0, T_F, B1, H1, phi), rel=1e-9)
+    soil = json.loads((ROOT / "postproc/soilbag/data/soil_strength.json").read_text())
+    phi, c_s = math.radians(soil["phi_deg"]), soil["c_Pa"]
     kp = (1 + math.sin(phi)) / (1 - math.sin(phi))
+    cohesion = 2 * c_s * math.sqrt(kp)                     # the soil's own part of sigma_1f
+    B1, H1 = run.data["width[m]"][k], run.data["height[m]"][k]
+    assert pred["limit"] == pytest.approx(matsuoka_limit(0.0, T_F, B1, H1, phi) + cohesion, rel=1e-9)
     T = run.data["T_mean[N/m]"][k]
-    assert pred["eq7"] == pytest.approx(2 * T * (kp / H1 - 1 / B1), rel=1e-9)
+    assert pred["eq7"] == pytest.approx(2 * T * (kp / H1 - 1 / B1) + cohesion, rel=1e-9)
     # Eq. 16: the tension the constant-area bag would carry at that strain (Eq. 14-15 by hand)
     r0, l0, eps = 0.03, 0.14, summary["strain_at_peak[-]"]
     dL = (math.pi * eps ** 2 * r0 + 2 * eps * l0) / (1 - eps)
     n_bonds = json.loads((folder / "scene.json").read_text())["n_bag"]   # a closed chain: as many bonds
     k_bag = 1e8 * 0.005 / n_bonds                                          # kn A / n, A = d_bag x 1 m
     Bs, Hs = f.shape_dimensions(eps, r0, l0)
-    assert pred["eq16"] == pytest.approx(2 * k_bag * dL * (kp / Hs - 1 / Bs), rel=1e-9)
+    assert pred["eq16"] == pytest.approx(2 * k_bag * dL * (kp / Hs - 1 / Bs) + cohesion, rel=1e-9)

@@ -13,7 +13,7 @@ each sigma_1f = Kp sigma_3 + 2 (c_s + c_T) sqrt(Kp) with a different c_T:
                  fails when its tension reaches the strength), B and H measured at the peak.
 
 With c_s = 0, (c) is Matsuoka et al. (2003)'s sigma_1f = Kp sigma_3 + 2 T (Kp/H - 1/B)
-(the identity is tested).  Stresses in Pa, compression positive; T in N/m.
+(the identity is tested); c_s is the biaxial fit's, as it is (-0.39 +- 0.36 kPa).  Stresses in Pa, compression positive; T in N/m.
 """
 from __future__ import annotations
 
@@ -247,7 +247,7 @@ def report_lines(run: FailureRun, phi: float, c_s: float, strength_source: str) 
                   f"* at the end: {s['broken_end[-]']} bond(s) broken, {s['outside_end[-]']} soil disk(s) outside the "
                   f"bag (spilled), strain {run.strain[-1]:.3f}; the events are in leaks.txt (kind 3: breaks)"]
     lines += ["", f"Strength formula, sigma_1f = Kp sigma_3 + 2 (c_s + c_T) sqrt(Kp), phi_s = "
-              f"{math.degrees(phi):.2f} deg, c_s = {c_s:g} Pa ({strength_source}):", "",
+              f"{math.degrees(phi):.2f} deg, c_s = {c_s:.0f} Pa ({strength_source}):", "",
               "| prediction | c_T [kPa] | sigma_1f [kPa] | DEM peak / predicted |", "|---|---|---|---|"]
     for key, what in (("eq16", "(a) Eq. 16 at the DEM strain at the peak"),
                       ("eq7", "(b) Eq. 7 with the DEM mean tension at the peak"),
@@ -265,9 +265,9 @@ def post_failure(folder: Path, strength=None) -> dict[str, Path]:
     from ..model.calibration import load_strength
     run = FailureRun.load(folder)
     st = strength or load_strength()
-    c_s = max(0.0, st.c)
-    source = (f"the biaxial calibration {st.source.name}; its c = {st.c:.0f} +- {st.c_se:.0f} Pa taken as "
-              f"{c_s:g} (a cohesionless soil)")
+    c_s = st.c          # the fitted value as it is, as the cyclic report uses it
+    source = (f"the biaxial calibration {st.source.name}, phi_s +- {st.phi_se_deg:.2f} deg, c_s +- {st.c_se:.0f} Pa "
+              "(zero within its error)")
     out = Path(folder)
     paths = {"report": out / "report.md", "summary": out / "failure_summary.json"}
     paths["report"].write_text("\n".join(report_lines(run, st.phi, c_s, source)) + "\n")

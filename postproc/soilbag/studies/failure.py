@@ -74,6 +74,7 @@ class Case:
     pb_kn: float
     erate: float
     group: str                   # "soft" (the paper's fabric), "stiff", "rate"
+    sigma3: float = 0.0          # confining stress on the bag's sides, Pa
 
     @property
     def sample(self) -> str:
@@ -81,16 +82,18 @@ class Case:
 
     @property
     def name(self) -> str:
-        return f"fail_a{self.aspect:g}_s{self.seed}_k{self.pb_kn:g}_T{self.T_f:g}_e{self.erate:g}"
+        return (f"fail_a{self.aspect:g}_s{self.seed}_k{self.pb_kn:g}_T{self.T_f:g}_e{self.erate:g}"
+                + (f"_c{self.sigma3:g}" if self.sigma3 > 0 else ""))
 
 
-def cases(aspects, seeds, strengths, erate, stiff_kn, stiff_T, rate_check) -> list[Case]:
-    out = [Case(a, s, t, 1e8, erate, "soft") for a in aspects for s in seeds for t in strengths]
+def cases(aspects, seeds, strengths, erate, stiff_kn, stiff_T, rate_check, sigma3=0.0) -> list[Case]:
+    soft = "soft" if sigma3 == 0 else "confined"
+    out = [Case(a, s, t, 1e8, erate, soft, sigma3) for a in aspects for s in seeds for t in strengths]
     if stiff_kn > 0:
-        out += [Case(a, s, stiff_T, stiff_kn, erate, "stiff") for a in aspects for s in seeds]
+        out += [Case(a, s, stiff_T, stiff_kn, erate, "stiff", sigma3) for a in aspects for s in seeds]
     if rate_check > 0:
         mid_a, mid_t = aspects[len(aspects) // 2], strengths[len(strengths) // 2]
-        out += [Case(mid_a, s, mid_t, 1e8, rate_check, "rate") for s in seeds]
+        out += [Case(mid_a, s, mid_t, 1e8, rate_check, "rate", sigma3) for s in seeds]
     return out
 
 
@@ -101,9 +104,11 @@ def run_study(out: Path, a, argv: list[str]) -> int:
     from .paper import RunState
 
     out.mkdir(parents=True, exist_ok=True)
-    todo = cases(a.aspect, a.seeds, a.strengths, a.erate, a.stiff_kn, a.stiff_T, a.rate_check)
+    todo = cases(a.aspect, a.seeds, a.strengths, a.erate, a.stiff_kn, a.stiff_T, a.rate_check, a.sigma3)
     options = {"H": a.H, "aspect": a.aspect, "seeds": a.seeds, "strengths": a.strengths, "erate": a.erate,
                "stiff_kn": a.stiff_kn, "stiff_T": a.stiff_T, "rate_check": a.rate_check, "np": a.np}
+    if a.sigma3 > 0:
+        options["sigma3"] = a.sigma3
     state = RunState.open(out, options, a.fresh, kind="failure study")
     lib = ROOT / "decks" / "lib"
     start = time.monotonic()
@@ -135,7 +140,7 @@ def run_study(out: Path, a, argv: list[str]) -> int:
         res = run_deck(ROOT / "decks/soilbag_failure/in.soilbag_failure", folder, np=a.np, build=a.build,
                        check=False, timeout=7200,
                        variables={"libdir": lib, "out": folder, "scenedir": out / c.sample, "T_f": c.T_f,
-                                  "pb_kn": c.pb_kn, "erate": c.erate, "snapshots": 1})
+                                  "pb_kn": c.pb_kn, "erate": c.erate, "sigma3": c.sigma3, "snapshots": 1})
         if res.returncode != 0:
             raise RuntimeError(f"{c.name}: failure run failed: " + "; ".join(res.errors()[:3]))
         return c, res.wall_time
@@ -160,7 +165,7 @@ def run_study(out: Path, a, argv: list[str]) -> int:
     elapsed = time.monotonic() - start
 
     st = load_strength(a.strength_file)
-    c_s = max(0.0, st.c)
+    c_s = st.c          # the fitted value as it is (as the cyclic report uses it)
     rows = []
     for c in todo:
         r = FailureRun.load(out / c.name)
@@ -169,11 +174,12 @@ def run_study(out: Path, a, argv: list[str]) -> int:
         rows.append(s)
     groups = {}
     for s in rows:
-        key = (s["group"], s["aspect_B/H[-]"], s["T_f[N/m]"], s["erate[1/s]"])
+        key = (s["group"], s["aspect_B/H[-]"], s["T_f[N/m]"], s["erate[1/s]"], s["sigma3[Pa]"])
         groups.setdefault(key, []).append(s)
     table = []
-    for (group, aspect, T_f, erate), members in sorted(groups.items(), key=lambda kv: (kv[0][0] != "soft",) + kv[0]):
-        entry = {"group": group, "aspect": aspect, "T_f": T_f, "erate": erate, "runs": len(members),
+    for (group, aspect, T_f, erate, s3), members in sorted(groups.items(),
+                                                           key=lambda kv: (kv[0][0] != "soft",) + kv[0]):
+        entry = {"group": group, "aspect": aspect, "T_f": T_f, "erate": erate, "sigma3": s3, "runs": len(members),
                  "torn": sum(m["torn[-]"] for m in members),
                  "spilled": stats([m["outside_end[-]"] for m in members]),
                  "peak": stats([m["peak_sigma[Pa]"] for m in members]),
@@ -190,7 +196,7 @@ def run_study(out: Path, a, argv: list[str]) -> int:
                   "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
                   "run_time_s": round(elapsed, 1), "jobs": a.jobs, "ranks": a.np,
-                  "soil_strength": {"phi_deg": st.phi_deg, "c_Pa_fit": st.c, "c_Pa_used": c_s,
+                  "soil_strength": {"phi_deg": st.phi_deg, "phi_se_deg": st.phi_se_deg, "c_Pa": c_s, "c_se_Pa": st.c_se,
                                     "source": str(st.source)}, "prep": PREP}
     results = {"provenance": provenance, "options": options, "table": table, "runs": rows,
                "figures": {k: str(v) for k, v in figs.items()}}
@@ -212,19 +218,21 @@ def _pm(s: dict, scale: float = 1.0, fmt: str = ".2f") -> str:
 
 
 def markdown(table: list[dict], provenance: dict) -> list[str]:
-    lines = ["| fabric | B/H | T_f [kN/m] | rate [1/s] | torn | DEM peak [kPa] | strain at peak | T_mean / T_max at peak "
+    lines = ["| fabric | B/H | T_f [kN/m] | rate [1/s] | sigma_3 [kPa] | torn | DEM peak [kPa] | strain at peak | T_mean / T_max at peak "
              "[N/m] | (a) Eq. 16 [kPa] | (b) Eq. 7, DEM T [kPa] | (c) limit, T = T_f [kPa] | DEM/(a) | DEM/(b) | "
-             "DEM/(c) | soil spilled |", "|" + "---|" * 15]
+             "DEM/(c) | soil spilled |", "|" + "---|" * 16]
     for e in table:
         lines.append(
-            f"| {e['group']} | {e['aspect']:.2f} | {e['T_f'] / 1e3:g} | {e['erate']:g} | {e['torn']}/{e['runs']} | "
+            f"| {e['group']} | {e['aspect']:.2f} | {e['T_f'] / 1e3:g} | {e['erate']:g} | {e.get('sigma3', 0) / 1e3:g} | "
+            f"{e['torn']}/{e['runs']} | "
             f"{_pm(e['peak'], 1e3)} | {_pm(e['strain_at_peak'], 1, '.3f')} | "
             f"{_pm(e['T_mean_at_peak'], 1, '.0f')} / {_pm(e['T_max_at_peak'], 1, '.0f')} | {_pm(e['eq16'], 1e3)} | "
             f"{_pm(e['eq7'], 1e3)} | {_pm(e['limit'], 1e3)} | {_pm(e['ratio_eq16'], 1, '.3f')} | "
             f"{_pm(e['ratio_eq7'], 1, '.3f')} | {_pm(e['ratio_limit'], 1, '.3f')} | {_pm(e['spilled'], 1, '.1f')} |")
     lines += ["", f"Means over the seeds ± the 95 % interval of the mean (Student's t). phi_s = "
-              f"{provenance['soil_strength']['phi_deg']:.2f} deg, c_s = {provenance['soil_strength']['c_Pa_used']:g} Pa "
-              f"(biaxial fit c = {provenance['soil_strength']['c_Pa_fit']:.0f} Pa). `{provenance['command']}`, "
+              f"{provenance['soil_strength']['phi_deg']:.2f} ± {provenance['soil_strength']['phi_se_deg']:.2f} deg, c_s = "
+              f"{provenance['soil_strength']['c_Pa']:.0f} ± {provenance['soil_strength']['c_se_Pa']:.0f} Pa (the biaxial "
+              f"fit, ± one standard error). `{provenance['command']}`, "
               f"{provenance['date']}, {provenance['machine']}, {provenance['run_time_s']:.0f} s."]
     return lines
 
@@ -237,8 +245,9 @@ def figures(out: Path, todo: list[Case], table: list[dict]) -> dict[str, Path]:
     # stress-strain, first seed, the paper's fabric: one panel per aspect ratio
     first = min(c.seed for c in todo)
     aspects = sorted({c.aspect for c in todo})
-    curves = [(f"B/H {c.aspect:g}, T_f {c.T_f / 1e3:g} kN/m" + (" (stiff)" if c.group == "stiff" else ""),
-               FailureRun.load(out / c.name)) for c in todo if c.seed == first and c.group in ("soft", "stiff")]
+    curves = [(f"B/H {c.aspect:.3g}, T_f {c.T_f / 1e3:g} kN/m" + (" (stiff)" if c.group == "stiff" else ""),
+               FailureRun.load(out / c.name)) for c in todo if c.seed == first and c.group in ("soft", "stiff",
+                                                                                                  "confined")]
     figs["stress_strain"] = stress_strain_figure(curves, out / "failure_stress_strain.png")
     # predicted against simulated strength, 1:1
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -265,7 +274,7 @@ def figures(out: Path, todo: list[Case], table: list[dict]) -> dict[str, Path]:
     plt.close(fig)
     figs["one_to_one"] = out / "failure_one_to_one.png"
     # the torn bag of the middle case
-    mid = [c for c in todo if c.seed == first and c.group == "soft"]
+    mid = [c for c in todo if c.seed == first and c.group in ("soft", "confined")]
     if mid:
         c = mid[len(mid) // 2]
         p = torn_bag_figure(FailureRun.load(out / c.name), out / "failure_torn_bag.png")
@@ -295,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="its strength T_f, N/m (default 20e3: a woven PP geotextile of 20 kN/m)")
     p.add_argument("--rate-check", type=nonnegative_float, default=0.1,
                    help="strain rate of the rate check (middle aspect ratio and strength), 1/s (default 0.1; 0: none)")
+    p.add_argument("--sigma3", type=nonnegative_float, default=0.0,
+                   help="confining stress on the bags' sides, Pa (default 0: unconfined, the paper's case)")
     p.add_argument("--np", type=positive_int, default=1, help="MPI ranks per run (default 1)")
     p.add_argument("--jobs", type=positive_int, default=2, help="runs side by side (default 2)")
     p.add_argument("--strength-file", type=Path, default=None,
