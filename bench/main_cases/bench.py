@@ -24,7 +24,7 @@ CASES = {"smooth": {}, "friction": {"mu_bw": 0.2, "kt_bw": 9.9e5}}
 
 
 def run(out: Path, build: str, quick: bool) -> str:
-    blocks, rounds = (3, 1) if quick else (15, 2)
+    blocks, rounds = (3, 1) if quick else (40, 3)
     scene = paper_scene(out.parent / "paper_scene", build)
     load = [load_note()]
 

@@ -90,10 +90,10 @@ BEGIN {
     }
     printf "" > out
     if (nbad > 0) {
-        print "shell rm -f " out > out
+        print "shell rm " out > out
         for (i = 1; i <= nbad; i++) printf "print \"ERROR: %s: %s\"\n", clean(deck), clean(msg[i]) > out
         print "quit" > out
-    } else print "shell rm -f " out > out
+    } else print "shell rm " out > out
     close(out)
     exit 0
 }' "$@"

@@ -199,24 +199,30 @@ def torn_bag_figure(run: FailureRun, path: Path, snapshot: int = 2) -> Path | No
     return path
 
 
-def stress_strain_figure(runs: list[tuple[str, FailureRun]], path: Path) -> Path:
+def stress_strain_figure(runs: list[tuple[str, FailureRun]], path: Path,
+                         panels: list[tuple[str, list[tuple[str, FailureRun]]]] | None = None) -> Path:
     """Plate stress (running mean) against vertical strain for each run, its
-    first break marked."""
+    first break marked; `panels` (title, runs) draws one panel each instead."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for label, r in runs:
-        line, = ax.plot(r.strain, r.smoothed(r.sigma) / 1e3, lw=1.2, label=label)
-        fb = r.first_break
-        if fb is not None:
-            ax.plot(fb["bag_strain"], r.smoothed(r.sigma)[np.searchsorted(r.data["step[-]"], fb["step"]).clip(
-                0, len(r.strain) - 1)] / 1e3, "o", color=line.get_color(), ms=5)
-    ax.set_xlabel("vertical strain [-]")
-    ax.set_ylabel("plate stress [kPa]")
-    ax.set_title("compression to failure (dots: first bond break)", fontsize=10)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    panels = panels or [("compression to failure", runs)]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.5 * len(panels), 4.5), squeeze=False)
+    for ax, (title, group) in zip(axes[0], panels):
+        for label, r in group:
+            smooth = r.smoothed(r.sigma) / 1e3
+            line, = ax.plot(r.strain, smooth, lw=1.3, label=label)
+            ax.plot(r.strain, r.sigma / 1e3, lw=0.5, alpha=0.3, color=line.get_color())
+            fb = r.first_break
+            if fb is not None:
+                k = int(np.clip(np.searchsorted(r.data["step[-]"], fb["step"]) - 1, 0, len(r.strain) - 1))
+                ax.plot(r.strain[k], r.sigma[k] / 1e3, "o", color=line.get_color(), ms=5)
+        ax.set_xlabel("vertical strain [-]")
+        ax.set_ylabel("plate stress [kPa]")
+        ax.set_title(f"{title}\nthick: running mean over 0.01 strain, thin: each output; dots: the output before "
+                     "the first bond break", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

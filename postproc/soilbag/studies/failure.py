@@ -109,7 +109,7 @@ def run_study(out: Path, a, argv: list[str]) -> int:
                "stiff_kn": a.stiff_kn, "stiff_T": a.stiff_T, "rate_check": a.rate_check, "np": a.np}
     if a.sigma3 > 0:
         options["sigma3"] = a.sigma3
-    state = RunState.open(out, options, a.fresh, kind="failure study")
+    state = RunState.open(out, options, a.fresh, kind="failure study", reuse_finished=True)
     lib = ROOT / "decks" / "lib"
     start = time.monotonic()
     lock = threading.Lock()    # the restart points are saved from the worker threads
@@ -191,19 +191,30 @@ def run_study(out: Path, a, argv: list[str]) -> int:
             entry["ratio_" + k] = stats([m["peak_sigma[Pa]"] / m["predicted"][k] for m in members])
         table.append(entry)
 
+    # the ratios pooled over the aspect ratios and strengths of a fabric (every run one draw)
+    pooled = []
+    for group in dict.fromkeys(s["group"] for s in rows):
+        members = [m for m in rows if m["group"] == group]
+        pooled.append({"group": group, "runs": len(members),
+                       **{"ratio_" + k: stats([m["peak_sigma[Pa]"] / m["predicted"][k] for m in members])
+                          for k in ("eq16", "eq7", "limit")},
+                       "T_mean_over_T_f": stats([m["T_mean_at_peak[N/m]"] / m["T_f[N/m]"] for m in members]),
+                       "T_max_over_T_f": stats([m["T_max_at_peak[N/m]"] / m["T_f[N/m]"] for m in members])})
     figs = figures(out, todo, table)
+    walls = state.data.get("cases", {})
     provenance = {"command": "python3 -m soilbag failure " + " ".join(argv),
                   "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
                   "run_time_s": round(elapsed, 1), "jobs": a.jobs, "ranks": a.np,
+                  "runs_wall_s_sum": round(sum(walls.values()) + sum(state.data.get("samples", {}).values()), 1),
                   "soil_strength": {"phi_deg": st.phi_deg, "phi_se_deg": st.phi_se_deg, "c_Pa": c_s, "c_se_Pa": st.c_se,
                                     "source": str(st.source)}, "prep": PREP}
-    results = {"provenance": provenance, "options": options, "table": table, "runs": rows,
+    results = {"provenance": provenance, "options": options, "table": table, "pooled": pooled, "runs": rows,
                "figures": {k: str(v) for k, v in figs.items()}}
     (out / "results.json").write_text(json.dumps(results, indent=1, default=float) + "\n")
-    (out / "results.md").write_text("\n".join(markdown(table, provenance)) + "\n")
+    (out / "results.md").write_text("\n".join(markdown(table, provenance, pooled)) + "\n")
     state.save(finished=True)
-    print("\n".join(markdown(table, provenance)))
+    print("\n".join(markdown(table, provenance, pooled)))
     print(f"\nrun time {elapsed:.0f} s; results: {out / 'results.json'}, {out / 'results.md'}; figures: "
           + ", ".join(str(p) for p in figs.values()))
     return 0
@@ -217,7 +228,7 @@ def _pm(s: dict, scale: float = 1.0, fmt: str = ".2f") -> str:
     return f"{s['mean'] / scale:{fmt}} ± {s['ci95'] / scale:{fmt}}"
 
 
-def markdown(table: list[dict], provenance: dict) -> list[str]:
+def markdown(table: list[dict], provenance: dict, pooled: list[dict] = ()) -> list[str]:
     lines = ["| fabric | B/H | T_f [kN/m] | rate [1/s] | sigma_3 [kPa] | torn | DEM peak [kPa] | strain at peak | T_mean / T_max at peak "
              "[N/m] | (a) Eq. 16 [kPa] | (b) Eq. 7, DEM T [kPa] | (c) limit, T = T_f [kPa] | DEM/(a) | DEM/(b) | "
              "DEM/(c) | soil spilled |", "|" + "---|" * 16]
@@ -229,11 +240,21 @@ def markdown(table: list[dict], provenance: dict) -> list[str]:
             f"{_pm(e['T_mean_at_peak'], 1, '.0f')} / {_pm(e['T_max_at_peak'], 1, '.0f')} | {_pm(e['eq16'], 1e3)} | "
             f"{_pm(e['eq7'], 1e3)} | {_pm(e['limit'], 1e3)} | {_pm(e['ratio_eq16'], 1, '.3f')} | "
             f"{_pm(e['ratio_eq7'], 1, '.3f')} | {_pm(e['ratio_limit'], 1, '.3f')} | {_pm(e['spilled'], 1, '.1f')} |")
+    if pooled:
+        lines += ["", "Pooled over the aspect ratios and strengths of each fabric (each run one draw):", "",
+                  "| fabric | runs | DEM/(a) Eq. 16 | DEM/(b) Eq. 7, DEM T | DEM/(c) limit, T = T_f | T_mean/T_f at peak | "
+                  "T_max/T_f at peak |", "|---|---|---|---|---|---|---|"]
+        for e in pooled:
+            lines.append(f"| {e['group']} | {e['runs']} | {_pm(e['ratio_eq16'], 1, '.3f')} | "
+                         f"{_pm(e['ratio_eq7'], 1, '.3f')} | {_pm(e['ratio_limit'], 1, '.3f')} | "
+                         f"{_pm(e['T_mean_over_T_f'], 1, '.3f')} | {_pm(e['T_max_over_T_f'], 1, '.3f')} |")
     lines += ["", f"Means over the seeds ± the 95 % interval of the mean (Student's t). phi_s = "
               f"{provenance['soil_strength']['phi_deg']:.2f} ± {provenance['soil_strength']['phi_se_deg']:.2f} deg, c_s = "
               f"{provenance['soil_strength']['c_Pa']:.0f} ± {provenance['soil_strength']['c_se_Pa']:.0f} Pa (the biaxial "
               f"fit, ± one standard error). `{provenance['command']}`, "
-              f"{provenance['date']}, {provenance['machine']}, {provenance['run_time_s']:.0f} s."]
+              f"{provenance['date']}, {provenance['machine']}; the runs' wall times sum to "
+              f"{provenance.get('runs_wall_s_sum', float('nan')):.0f} s ({provenance['jobs']} at a time, "
+              f"{provenance['ranks']} rank(s) each)."]
     return lines
 
 
@@ -245,10 +266,15 @@ def figures(out: Path, todo: list[Case], table: list[dict]) -> dict[str, Path]:
     # stress-strain, first seed, the paper's fabric: one panel per aspect ratio
     first = min(c.seed for c in todo)
     aspects = sorted({c.aspect for c in todo})
-    curves = [(f"B/H {c.aspect:.3g}, T_f {c.T_f / 1e3:g} kN/m" + (" (stiff)" if c.group == "stiff" else ""),
-               FailureRun.load(out / c.name)) for c in todo if c.seed == first and c.group in ("soft", "stiff",
-                                                                                                  "confined")]
-    figs["stress_strain"] = stress_strain_figure(curves, out / "failure_stress_strain.png")
+    titles = {"soft": "the paper's fabric (J = 2.5 kN/m)", "confined": "the paper's fabric, confined",
+              "stiff": "a stiff fabric"}
+    panels = []
+    for group, title in titles.items():
+        curves = [(f"B/H {c.aspect:.3g}, T_f {c.T_f / 1e3:g} kN/m", FailureRun.load(out / c.name))
+                  for c in todo if c.seed == first and c.group == group]
+        if curves:
+            panels.append((f"{title}, seed {first}", curves))
+    figs["stress_strain"] = stress_strain_figure([], out / "failure_stress_strain.png", panels)
     # predicted against simulated strength, 1:1
     fig, ax = plt.subplots(figsize=(6, 6))
     marks = {"eq16": ("o", "(a) Eq. 16 at the DEM strain"), "eq7": ("s", "(b) Eq. 7 with the DEM tension"),
@@ -314,7 +340,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fresh", action="store_true", help="start again: ignore the restart points in --out")
     a = p.parse_args(argv)
     check_build(p, a.build)
-    return run_study(a.out.resolve(), a, argv)
+    try:
+        return run_study(a.out.resolve(), a, argv)
+    except RuntimeError as e:         # a deck that failed: its message, not a traceback
+        print(f"python3 -m soilbag failure: {e}\n(the finished runs are restart points: fix the cause and run the "
+              "same command again)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

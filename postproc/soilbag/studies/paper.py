@@ -68,7 +68,8 @@ class RunState:
     data: dict
 
     @classmethod
-    def open(cls, out: Path, options: dict, fresh: bool, kind: str = "main job") -> "RunState":
+    def open(cls, out: Path, options: dict, fresh: bool, kind: str = "main job",
+             reuse_finished: bool = False) -> "RunState":
         fmt = f"soilbag {kind} restart points 1"
         path = out / STATE_FILE
         if path.exists() and not fresh:
@@ -79,7 +80,11 @@ class RunState:
             if data.get("format") != fmt:
                 raise SystemExit(f"{path}: not a restart point of the {kind} (format {data.get('format')!r}): "
                                  "give --fresh to start again")
-            if data.get("finished"):
+            if data.get("finished") and reuse_finished and data.get("options") == options:
+                print(f"{out}: holds a finished {kind} with these options: its runs are kept and its results "
+                      "written again (--fresh runs it again)")
+                data["finished"] = False
+            elif data.get("finished"):
                 print(f"{out}: holds a finished {kind}; running it again")
                 data = {}
             elif data.get("options") != options:
