@@ -138,6 +138,8 @@ NON_FINITE = [
          args=CHAIN + " strength inf 1e6"),
     case("bag strength tau_c nan", B, fin("Fix bag/chain bag", "keyword 'strength tau_c'", "nan"),
          args=CHAIN + " strength 1e6 nan"),
+    case("bag strength none none", B, "Fix bag/chain bag: keyword 'strength none none' gives no strength: drop the "
+         "keyword for unbreakable bonds", args=CHAIN + " strength none none"),
     case("bag damping inf", B, fin("Fix bag/chain bag", "keyword 'damping'", "inf"), args=CHAIN + " damping inf"),
     case("bag dtcheck nan", B, "Fix bag/chain bag: keyword 'dtcheck' needs a fraction in (0,1] or 'off', got 'nan'",
          args=CHAIN + " dtcheck nan"),
