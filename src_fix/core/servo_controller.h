@@ -24,6 +24,7 @@
 #define SOILBAG_CORE_SERVO_CONTROLLER_H
 
 #include <string>
+#include <vector>
 
 namespace soilbag {
 namespace core {
@@ -62,6 +63,17 @@ struct LoadProgramParams {
   double hold_trough = 0.0;   ///< time held at F_min at the end of every cycle
   double hold_preload = 0.05; ///< time the force must stay within tolerance of the preload
   double tolerance = 0.01;    ///< relative band around the preload that counts as reached
+  // Equilibrium control (off unless eq_ratio or eq_speed is set): the holds at
+  // the turning points, and after every load increment when stages > 1, end
+  // when the sample is in equilibrium (judged by the adapter, which measures
+  // every eq_every steps) and lasted at least hold_peak / hold_trough (0 for a
+  // stage hold), or at eq_max without equilibrium.
+  double eq_ratio = 0.0;      ///< force-ratio tolerance (mean unbalanced / mean contact force), 0 = not used
+  double eq_speed = 0.0;      ///< plate-speed tolerance (m/s), 0 = not used
+  double eq_max = 0.0;        ///< maximum time of an equilibrium hold (s), > 0 when the control is on
+  int eq_every = 100;         ///< steps between two measurements (the adapter's interval)
+  int stages = 1;             ///< load increments per ramp, each held to equilibrium (needs the control)
+  bool equilibrium() const { return eq_ratio > 0.0 || eq_speed > 0.0; }
 };
 
 /// Empty if the parameters are usable, else what is wrong (for an error message).
@@ -78,6 +90,16 @@ std::string validate(const LoadProgramParams &p);
 /// force has stayed within `tolerance` of the preload for `hold_preload`), so
 /// it has no fixed length; from then on the program runs on time alone and
 /// lasts cycles_duration().
+///
+/// With equilibrium control (LoadProgramParams::equilibrium()) the program
+/// is a list of segments instead of a timeline: per cycle the loading ramp in
+/// `stages` equal increments with an equilibrium hold after each but the last,
+/// the hold at the peak, the unloading ramp likewise, the hold at the trough.
+/// Each increment is a ramp of its own (trapezoidal rate, duration dF/rate +
+/// smooth).  A hold ends in conclude(): at a step with a measurement whose
+/// criteria hold, once its minimum time has passed (hold_peak, hold_trough, 0
+/// for a stage hold), or at eq_max without equilibrium.  Without equilibrium
+/// control none of this is used and the program runs on time exactly as before.
 class LoadProgram {
  public:
   /// What a restart needs to continue the program exactly.
@@ -85,7 +107,25 @@ class LoadProgram {
     bool preloaded = false;  ///< the cycles have started
     double settle = -1.0;    ///< time spent in the preload band so far, < 0 while outside
     double t = 0.0;          ///< time since the cycles started
+    // equilibrium control only
+    int segment = 0;         ///< current segment (segments().size(): done)
+    double s = 0.0;          ///< time in the current segment
+    int settled = 0;         ///< equilibrium holds that ended in equilibrium so far
+    int unsettled = 0;       ///< equilibrium holds that ended at eq_max without it
   };
+
+  /// One piece of the program with equilibrium control.
+  struct Segment {
+    LoadPhase phase;  ///< the output phase (a stage hold has its ramp's phase)
+    int cycle;        ///< 1..cycles
+    int stage;        ///< increment of its ramp, 1..stages (0 for the holds at peak and trough)
+    bool hold;        ///< an equilibrium hold (else a ramp)
+    double from, to;  ///< levels (a hold: from == to)
+    double duration;  ///< a ramp's duration; a hold's minimum time
+  };
+
+  /// How conclude() ended a hold.
+  enum class HoldEnd { kNone, kSettled, kMaxTime };
 
   explicit LoadProgram(const LoadProgramParams &p = LoadProgramParams());
 
@@ -95,13 +135,29 @@ class LoadProgram {
   /// Books the measured force of the step (preload detection).  dt: step length.
   void observe(double measured, double dt);
 
+  /// Equilibrium control, after the forces of a step (and before observe()):
+  /// `measured` whether the adapter measured at this step, `met` whether the
+  /// criteria hold there.  Ends the current equilibrium hold if it may; says how.
+  HoldEnd conclude(bool measured, bool met);
+  /// Equilibrium control: in an equilibrium hold, its segment and time so far.
+  bool holding() const;
+  double hold_time() const { return holding() ? state_.s : 0.0; }
+  int stage() const;          ///< increment of the current ramp or stage hold, 0 otherwise
+  const std::vector<Segment> &segments() const { return segments_; }
+  /// Equilibrium control: the state of a program without it at time t since the
+  /// cycles started (a restart record of an older version): the segment at t when
+  /// every hold lasts its minimum time.
+  void set_time(double t);
+
   double target() const;
   LoadPhase phase() const;
   int cycle() const;          ///< 0 during the preload, 1..N in the cycles, N when done
   double progress() const;    ///< 0 during the preload, time fraction of the cycles, 1 when done
-  bool done() const { return state_.preloaded && state_.t >= total_; }
+  bool done() const;
+  /// The cycles' duration (with equilibrium control: their ramps and minimum hold times).
   double cycles_duration() const { return total_; }
-  /// Time left in the cycles (the whole cycles_duration() while preloading).
+  /// Time left in the cycles (the whole cycles_duration() while preloading; with
+  /// equilibrium control the ramps and minimum hold times left, a lower bound).
   double remaining() const;
 
   const State &state() const { return state_; }
@@ -119,8 +175,12 @@ class LoadProgram {
   /// Level at time s into a ramp from `from` to `to` (either direction).
   double ramp_level(double from, double to, double s) const;
 
+  void next_segment();
+  const Segment *current() const;
+
   LoadProgramParams p_;
   State state_;
+  std::vector<Segment> segments_;  // equilibrium control only
   double first_cycle_;  // length of cycle 1 (starts from the preload)
   double cycle_;        // length of each later cycle
   double total_;

@@ -27,9 +27,11 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "force.h"
 #include "input.h"
 #include "memory.h"
 #include "modify.h"
+#include "neigh_list.h"
 #include "neighbor.h"
 #include "output.h"
 #include "restart_check.h"
@@ -48,10 +50,14 @@ const char *const kStyle = "wall/servo";
 const char *const kUsage =
     "expected 'fix ID group wall/servo axis position side kn value [kt value] [mu value] [beta value] "
     "[type T ...] motion [keywords]'";
-constexpr int kNumOutputs = 11;
+constexpr int kNumOutputs = 18;
 constexpr int kLocalColumns = 10;  // tag, particle centre (3), contact point (3), force on the particle (3)
-constexpr int kRestartSize = 10;   // payload doubles of the global restart record
-constexpr int kRecordVersion = 1;  // format of the global and per-atom restart records
+// Global restart record: version 1 (10 values: wall and time-based program), version 2 (19:
+// + the equilibrium control's program and measurement state); both are read.
+constexpr int kRestartSizeV1 = 10;
+constexpr int kRestartSize = 19;
+constexpr int kRecordVersion = 2;   // format of the global restart record
+constexpr int kPeratomVersion = 1;  // format of the per-atom restart record (tangential springs)
 const char *const kMotionNames[] = {"fixed", "velocity", "position", "servo target", "servo program"};
 
 using soilbag::number_text;  // %g, NaN as "nan"
@@ -64,8 +70,9 @@ bool is_motion(const char *s) {
 bool is_gain(const char *s) { return !std::strcmp(s, "alpha") || !std::strcmp(s, "vmax") || !std::strcmp(s, "approach"); }
 
 bool is_program_keyword(const char *s) {
-  static const char *const keys[] = {"max", "min", "preload", "cycles", "rate", "smooth", "hold_peak",
-                                     "hold_trough", "hold_preload", "tolerance"};
+  static const char *const keys[] = {"max",          "min",       "preload",  "cycles",   "rate",
+                                     "smooth",       "hold_peak", "hold_trough", "hold_preload", "tolerance",
+                                     "eq_ratio",     "eq_speed",  "eq_max",   "eq_every", "stages"};
   for (const char *k : keys)
     if (!std::strcmp(s, k)) return true;
   return false;
@@ -80,7 +87,9 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
       var_index_(-1), approach_set_(false), area_(0.0), area_from_box_(true),
       lever_rule_(core::LeverArm::kWallPlane), shear_(nullptr), nmax_(0), list_valid_(false), list_pos_(0.0),
       force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0),
+      eq_ratio_(-1.0), eq_speed_(-1.0), check_pos_(0.0), since_check_(-1.0),
       discard_peratom_(false) {
+  contact_sums_.fix = this;
   for (int k = 0; k < kNumSums; ++k) local_[k] = total_[k] = 0.0;
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
 
@@ -144,7 +153,7 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
   size_vector = kNumOutputs;
   global_freq = 1;
   extvector = -1;
-  extlist = new int[kNumOutputs]{0, 0, 1, 1, 1, 0, 1, 0, 0, 0, 1};
+  extlist = new int[kNumOutputs]{0, 0, 1, 1, 1, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0};
   local_flag = 1;
   size_local_cols = kLocalColumns;
   size_local_rows = 0;
@@ -254,6 +263,17 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
       else fail(std::string("keyword 'contact_point' needs 'mid' or 'wall', got '") + val + "'");
     } else if (!std::strcmp(key, "cycles")) {
       prog.cycles = static_cast<int>(args.integer(val, "cycles", 1, soilbag::kMaxInt));
+    } else if (!std::strcmp(key, "eq_every")) {
+      prog.eq_every = static_cast<int>(args.integer(val, "eq_every", 1, soilbag::kMaxInt));
+    } else if (!std::strcmp(key, "stages")) {
+      prog.stages = static_cast<int>(args.integer(val, "stages", 1, soilbag::kMaxInt));
+    } else if (!std::strcmp(key, "eq_ratio")) {
+      prog.eq_ratio = args.number(val, key);
+      if (!(prog.eq_ratio > 0.0 && prog.eq_ratio < 1.0)) fail(std::string("eq_ratio must be in (0, 1), got ") + val);
+    } else if (!std::strcmp(key, "eq_speed") || !std::strcmp(key, "eq_max")) {
+      const double v = args.number(val, key);
+      if (!(v > 0.0)) fail(std::string(key) + " must be > 0, got " + val);
+      (key[3] == 's' ? prog.eq_speed : prog.eq_max) = v;
     } else if (is_program_keyword(key)) {
       const double v = args.number(val, key);
       if (!std::strcmp(key, "max")) { prog.fmax = v; have_max = true; }
@@ -301,6 +321,11 @@ void FixWallServo::init() {
   }
   check_wall_in_box();
   check_timestep();
+  if (motion_ == kServoProgram && program_.params().equilibrium()) {
+    check_equilibrium_order();
+    if (program_.params().eq_ratio > 0.0 && (!pair_pass_ || !pair_pass_->current()))
+      pair_pass_ = soilbag::PairContactPass::create(lmp, soilbag::StyleArgs(lmp, "Fix", kStyle, id), id);
+  }
   if (comm->me == 0) {
     for (int t = 1; t <= atom->ntypes; ++t)
       if (law_[t].mu > 0.0 && !(law_[t].kt > 0.0)) {
@@ -310,6 +335,110 @@ void FixWallServo::init() {
         soilbag::warning(lmp, FLERR, text);
       }
   }
+}
+
+// The force ratio sums the total force on every particle of the group: this
+// fix must see every force of the step in its post_force(), so every later
+// post_force fix must add none, and the damping (which changes the force it
+// damps) must come later.
+void FixWallServo::check_equilibrium_order() {
+  if (!(program_.params().eq_ratio > 0.0)) return;
+  static const char *const passive[] = {"enforce2d", "store/force", "stress/region", "damping/cundall"};
+  const int me_index = modify->find_fix(id);
+  std::string later, damping;
+  for (int j = 0; j < modify->nfix; ++j) {
+    if (!(modify->fmask[j] & POST_FORCE) || j == me_index) continue;
+    const char *st = modify->fix[j]->style;
+    if (j < me_index) {
+      if (!std::strcmp(st, "damping/cundall")) damping += std::string(damping.empty() ? "" : ", ") + modify->fix[j]->id;
+      continue;
+    }
+    bool quiet = false;
+    for (const char *q : passive) quiet = quiet || !std::strcmp(st, q);
+    if (!quiet) later += std::string(later.empty() ? "" : ", ") + modify->fix[j]->id + " (" + st + ")";
+  }
+  if (!later.empty())
+    fail("eq_ratio: fix(es) " + later + " come after this fix and may add force that the force ratio would miss; " +
+         "define this fix after every force-producing fix (and before fix damping/cundall)");
+  if (!damping.empty())
+    fail("eq_ratio: fix damping/cundall " + damping + " comes before this fix, so the force ratio would see the " +
+         "damped force; define fix damping/cundall after this fix");
+}
+
+// The equilibrium measure of this step (collective; every eq_every steps, after
+// this wall's contact forces, so the particles' forces are complete):
+//   force ratio = (sum |f_i| / N) / (sum |f_c| / N_c), f_i the total force on
+//   each of the N particles of the group (x and y in 2D), f_c the force of each
+//   of the N_c touching particle pairs of the group (the pair style's contacts),
+//   as the sample preparation's criterion; -1 without contacts;
+//   plate speed = |wall travel since the last measurement| / its time, -1 at the
+//   first measurement.
+// Returns whether the criteria in use hold.
+bool FixWallServo::measure_equilibrium() {
+  const core::LoadProgramParams &p = program_.params();
+  double local[4] = {0.0, 0.0, 0.0, 0.0}, all[4];
+  if (p.eq_ratio > 0.0) {
+    const int nlocal = atom->nlocal, dim = domain->dimension;
+    double **f = atom->f;
+    const int *mask = atom->mask;
+    double sum = 0.0, n = 0.0;
+    for (int i = 0; i < nlocal; ++i) {
+      if (!(mask[i] & groupbit)) continue;
+      const double fz = dim == 3 ? f[i][2] : 0.0;
+      sum += std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + fz * fz);
+      n += 1.0;
+    }
+    contact_sums_.sum = contact_sums_.count = 0.0;
+    soilbag::PairContactPass &pass = *pair_pass_;
+    pass.run(pass.list()->ilist, pass.list()->inum, &contact_sums_);
+    local[0] = sum;
+    local[1] = n;
+    local[2] = contact_sums_.sum;
+    local[3] = contact_sums_.count;
+    MPI_Allreduce(local, all, 4, MPI_DOUBLE, MPI_SUM, world);
+    eq_ratio_ = (all[1] > 0.0 && all[3] > 0.0 && all[2] > 0.0) ? (all[0] / all[1]) / (all[2] / all[3]) : -1.0;
+  }
+  eq_speed_ = since_check_ > 0.0 ? std::fabs(pos_ - check_pos_) / since_check_ : -1.0;
+  check_pos_ = pos_;
+  since_check_ = 0.0;
+  const bool ratio_ok = !(p.eq_ratio > 0.0) || (eq_ratio_ >= 0.0 && eq_ratio_ < p.eq_ratio);
+  const bool speed_ok = !(p.eq_speed > 0.0) || (eq_speed_ >= 0.0 && eq_speed_ < p.eq_speed);
+  return ratio_ok && speed_ok;
+}
+
+void FixWallServo::ContactSums::add_pair_contact(int i, int j, double fx, double fy, double fz) {
+  const Atom *atom = fix->atom;
+  // With newton off a contact with a ghost is computed by both ranks: the one
+  // owning the atom of lower tag counts it (as fix stress/region).
+  if (j >= atom->nlocal && !fix->force->newton_pair && atom->tag[i] > atom->tag[j]) return;
+  if (!(atom->mask[i] & fix->groupbit) || !(atom->mask[j] & fix->groupbit)) return;
+  sum += std::sqrt(fx * fx + fy * fy + fz * fz);
+  count += 1.0;
+}
+
+// A hold that reached eq_max without equilibrium: rank 0 says so (the outputs
+// count it: f_ID[17]).
+void FixWallServo::report_unsettled_hold(const core::LoadProgram::Segment &hold, double time) {
+  if (comm->me != 0) return;
+  const core::LoadProgramParams &p = program_.params();
+  std::string what;
+  if (hold.phase == core::LoadPhase::kHoldPeak) what = "the hold at the peak";
+  else if (hold.phase == core::LoadPhase::kHoldTrough) what = "the hold at the trough";
+  else
+    what = "the hold after load increment " + std::to_string(hold.stage) + " of " + std::to_string(p.stages) +
+           " of the " + (hold.phase == core::LoadPhase::kLoading ? "loading" : "unloading");
+  std::string measured;
+  if (p.eq_ratio > 0.0)
+    measured += "force ratio " + number_text(eq_ratio_) + " (tolerance " + number_text(p.eq_ratio) + ")";
+  if (p.eq_speed > 0.0)
+    measured += std::string(measured.empty() ? "" : ", ") + "plate speed " + number_text(eq_speed_) +
+                " m/s (tolerance " + number_text(p.eq_speed) + ")";
+  const std::string text = std::string("Fix wall/servo ") + id + ": " + what + " of cycle " +
+                           std::to_string(hold.cycle) + " (target " + number_text(hold.to) + ") ended at eq_max = " +
+                           number_text(p.eq_max) + " s without equilibrium at step " +
+                           soilbag::StyleArgs(lmp, "Fix", kStyle, id).step_text() + " after " + number_text(time) +
+                           " s; last measurement: " + measured;
+  soilbag::warning(lmp, FLERR, text);
 }
 
 // A servo wall moves at most vmax (approach) per unit time: less than half the
@@ -452,6 +581,21 @@ void FixWallServo::step(bool in_setup) {
     if (motion_ == kServoTarget) {
       target_ = evaluate_variable();
     } else {
+      if (!in_setup && program_.params().equilibrium()) {
+        // equilibrium control: measure every eq_every steps, then let the program end a hold
+        if (since_check_ >= 0.0) since_check_ += dt;
+        const bool measured = update->ntimestep % program_.params().eq_every == 0;
+        const bool met = measured && measure_equilibrium();
+        const bool was_holding = program_.holding();
+        core::LoadProgram::Segment hold{};
+        double held = 0.0;
+        if (was_holding) {
+          hold = program_.segments()[program_.state().segment];
+          held = program_.hold_time();
+        }
+        if (program_.conclude(measured, met) == core::LoadProgram::HoldEnd::kMaxTime)
+          report_unsettled_hold(hold, held);
+      }
       if (!in_setup) program_.observe(total_[kFn], dt);
       target_ = program_.target();
     }
@@ -569,6 +713,13 @@ double FixWallServo::compute_vector(int n) {
     case 8: return motion_ == kServoProgram ? static_cast<double>(program_.phase()) : 0.0;
     case 9: return motion_ == kServoProgram ? program_.progress() : 0.0;
     case 10: return total_[kKc];
+    case 11: return eq_ratio_;
+    case 12: return eq_speed_;
+    case 13: return motion_ == kServoProgram ? program_.stage() : 0.0;
+    case 14: return motion_ == kServoProgram && program_.holding() ? 1.0 : 0.0;
+    case 15: return motion_ == kServoProgram ? program_.hold_time() : 0.0;
+    case 16: return motion_ == kServoProgram ? program_.state().unsettled : 0.0;
+    case 17: return motion_ == kServoProgram ? program_.state().settled : 0.0;
     default: return 0.0;
   }
 }
@@ -649,7 +800,11 @@ void FixWallServo::write_restart(FILE *fp) {
   const std::vector<double> list = core::pack_record(
       core::RecordStyle::kWallServo, kRecordVersion,
       {static_cast<double>(axis_), side_, static_cast<double>(motion_), pos_, vel_, static_cast<double>(vel_step_),
-       s.preloaded ? 1.0 : 0.0, s.settle, s.t, target_});
+       s.preloaded ? 1.0 : 0.0, s.settle, s.t, target_,
+       // version 2: the equilibrium control (whether on, program and measurement state)
+       program_.params().equilibrium() ? 1.0 : 0.0, static_cast<double>(s.segment), s.s,
+       static_cast<double>(s.settled), static_cast<double>(s.unsettled), eq_ratio_, eq_speed_, check_pos_,
+       since_check_});
   const int size = static_cast<int>(list.size() * sizeof(double));
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(list.data(), sizeof(double), list.size(), fp);
@@ -662,8 +817,18 @@ void FixWallServo::restart(char *buf) {
   std::vector<double> list;
   const std::string problem =
       core::unpack_record(buf, soilbag::restart_bytes(buf), core::RecordStyle::kWallServo, kRecordVersion, list);
-  if (!problem.empty()) fail("the restart file's record of this fix " + problem);
-  bool sound = list.size() == static_cast<size_t>(kRestartSize);
+  // a record of format version 1 (before the equilibrium control) is read as well
+  bool v1 = false;
+  if (!problem.empty()) {
+    std::vector<double> old;
+    if (core::unpack_record(buf, soilbag::restart_bytes(buf), core::RecordStyle::kWallServo, 1, old).empty()) {
+      v1 = true;
+      list = old;
+    } else {
+      fail("the restart file's record of this fix " + problem);
+    }
+  }
+  bool sound = list.size() == static_cast<size_t>(v1 ? kRestartSizeV1 : kRestartSize);
   for (size_t k = 0; sound && k < list.size(); ++k) sound = std::isfinite(list[k]);
   if (sound) {
     const double a = list[0], m = list[2];
@@ -711,8 +876,43 @@ void FixWallServo::restart(char *buf) {
   st.preloaded = list[6] != 0.0;
   st.settle = list[7];
   st.t = list[8];
-  program_.set_state(st);
   target_ = list[9];
+  const bool eq_here = motion_ == kServoProgram && program_.params().equilibrium();
+  const bool eq_there = !v1 && list[10] != 0.0;
+  if (eq_here && eq_there) {
+    const double nseg = static_cast<double>(program_.segments().size());
+    if (!(list[11] >= 0.0 && list[11] <= nseg && list[11] == std::floor(list[11]) && list[12] >= 0.0 &&
+          list[13] >= 0.0 && list[14] >= 0.0))
+      fail("the restart file's record of this fix holds the equilibrium-controlled program at segment " +
+           number_text(list[11]) + " of " + number_text(nseg) +
+           ": not this program's (give the restarted wall the same program keywords)");
+    st.segment = static_cast<int>(list[11]);
+    st.s = list[12];
+    st.settled = static_cast<int>(list[13]);
+    st.unsettled = static_cast<int>(list[14]);
+    program_.set_state(st);
+  } else {
+    program_.set_state(st);
+    // a program with equilibrium control continues one without it (or an older
+    // record): its segment is the one at the record's time with every hold at its
+    // minimum time; a program without it continues on the record's time
+    if (eq_here) {
+      program_.set_time(st.t);
+      if (comm->me == 0 && st.preloaded) {
+        const std::string text = std::string("Fix wall/servo ") + id + ": the restart file's load program had no " +
+                                 "equilibrium control (" + (v1 ? "a record of format version 1" : "its keywords") +
+                                 "); this one continues at the record's time " + number_text(st.t) +
+                                 " s since the cycles started, counted with every hold at its minimum time";
+        soilbag::warning(lmp, FLERR, text);
+      }
+    }
+  }
+  if (!v1) {
+    eq_ratio_ = list[15];
+    eq_speed_ = list[16];
+    check_pos_ = list[17];
+    since_check_ = list[18];
+  }
 }
 
 // The restart file held wall/servo state under other IDs only (a renamed or
@@ -759,7 +959,7 @@ int FixWallServo::unpack_exchange(int nlocal, double *buf) {
 // Per-atom record: [6, tag, shear x y z, checksum].
 int FixWallServo::pack_restart(int i, double *buf) {
   for (int k = 0; k < 3; ++k) buf[2 + k] = shear_[i][k];
-  return core::peratom_seal(buf, 3, core::RecordStyle::kWallServo, kRecordVersion, static_cast<long>(atom->tag[i]));
+  return core::peratom_seal(buf, 3, core::RecordStyle::kWallServo, kPeratomVersion, static_cast<long>(atom->tag[i]));
 }
 
 void FixWallServo::unpack_restart(int nlocal, int nth) {
@@ -767,12 +967,12 @@ void FixWallServo::unpack_restart(int nlocal, int nth) {
   const int store = atom->nextra_store;
   const int m = core::peratom_offset(extra[nlocal], store, nth);
   const double *r = m + 6 <= store ? &extra[nlocal][m] : nullptr;
-  const bool sound = core::peratom_sound(r, store - m, core::RecordStyle::kWallServo, kRecordVersion, 3,
+  const bool sound = core::peratom_sound(r, store - m, core::RecordStyle::kWallServo, kPeratomVersion, 3,
                                          static_cast<long>(atom->tag[nlocal]));
   if (!sound)
     soilbag::StyleArgs(lmp, "Fix", kStyle, id)
         .fail_one("the restart file's per-atom record of atom ID " + std::to_string(atom->tag[nlocal]) +
-                  " is not a wall/servo record of format version " + std::to_string(kRecordVersion) +
+                  " is not a wall/servo record of format version " + std::to_string(kPeratomVersion) +
                   " for this atom (damaged or cut short, or written by an older version of the package)");
   for (int k = 0; k < 3; ++k) shear_[nlocal][k] = discard_peratom_ ? 0.0 : r[2 + k];
 }

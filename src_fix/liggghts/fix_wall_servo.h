@@ -13,10 +13,12 @@ FixStyle(wall/servo,FixWallServo)
 #ifndef SOILBAG_FIX_WALL_SERVO_H
 #define SOILBAG_FIX_WALL_SERVO_H
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "fix.h"
+#include "pair_contacts.h"
 #include "servo_controller.h"
 #include "soilbag_interactions.h"
 #include "wall_contact.h"
@@ -123,6 +125,21 @@ class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource
   double **local_array_;
   int local_max_;
 
+  // Equilibrium control of the load program (keywords eq_ratio, eq_speed): the
+  // measurement every eq_every steps, in post_force after this wall's contacts.
+  struct ContactSums : public soilbag::PairContactReceiver {
+    FixWallServo *fix = nullptr;
+    double sum = 0.0;    // sum of |f| over the group's particle contacts (counted once)
+    double count = 0.0;
+    void add_pair_contact(int i, int j, double fx, double fy, double fz) override;
+  };
+  std::unique_ptr<soilbag::PairContactPass> pair_pass_;  // only with eq_ratio
+  ContactSums contact_sums_;
+  double eq_ratio_;          // force ratio at the last measurement, -1 none (or not measurable)
+  double eq_speed_;          // mean plate speed over the last measurement interval, -1 none
+  double check_pos_;         // wall position at the last measurement
+  double since_check_;       // time since the last measurement, < 0 before the first
+
   bool discard_peratom_;     // the restart record was of another wall: do not take its tangential histories
 
   void parse_contact(int &iarg, int narg, char **arg);
@@ -138,6 +155,9 @@ class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource
   void check_timestep();
   void check_servo_speed() const;
   void fill_local_array();
+  bool measure_equilibrium();
+  void check_equilibrium_order();
+  void report_unsettled_hold(const soilbag::core::LoadProgram::Segment &hold, double time);
   [[noreturn]] void fail(const std::string &msg) const;
 };
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "servo_controller.h"
@@ -403,5 +404,158 @@ TEST(LoadProgram, DrivesTheServoOnAPlant) {
     const double tau = 8e8 * dt / (0.5 * 2e8);
     EXPECT_LE(worst_plateau, 2.0 * p.rate * tau * tau / smooth / 800.0);
   }
+  }
+}
+
+// --- equilibrium control -----------------------------------------------------------
+
+namespace {
+
+LoadProgramParams equilibrium_program(int stages) {
+  LoadProgramParams p = paper_program();  // ramps of 1 s, holds 0.1 s (peak), 0.2 s (trough) minimum
+  p.eq_ratio = 1e-5;
+  p.eq_max = 2.0;
+  p.stages = stages;
+  return p;
+}
+
+// Advances a started program until it leaves the current segment or `limit` steps
+// passed; returns the steps taken.  `met` says at which step counts the criteria hold.
+long run_segment(LoadProgram &prog, double dt, long limit, const std::function<bool(long)> &met, int every = 1) {
+  const int start = prog.state().segment;
+  long n = 0;
+  while (prog.state().segment == start && n < limit) {
+    prog.advance(dt);
+    ++n;
+    const bool measured = n % every == 0;
+    prog.conclude(measured, measured && met(n));
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST(LoadProgramEquilibrium, ValidatesItsParameters) {
+  LoadProgramParams p = equilibrium_program(2);
+  EXPECT_EQ(validate(p), "");
+  p.eq_max = 0.0;
+  EXPECT_EQ(validate(p), "equilibrium control (eq_ratio, eq_speed) needs eq_max > 0, the maximum time of a hold; got 0");
+  p = equilibrium_program(1);
+  p.eq_max = 0.15;
+  EXPECT_EQ(validate(p), "eq_max 0.15 must not be below hold_peak 0.1 or hold_trough 0.2 (the minimum hold times)");
+  p = paper_program();
+  p.stages = 4;
+  EXPECT_EQ(validate(p), "stages 4 needs equilibrium control (eq_ratio and/or eq_speed): each increment is held to "
+                         "equilibrium");
+  p = paper_program();
+  p.eq_max = 1.0;
+  EXPECT_EQ(validate(p), "eq_max needs equilibrium control (eq_ratio and/or eq_speed)");
+  p = equilibrium_program(1);
+  p.eq_ratio = 1.0;
+  EXPECT_EQ(validate(p), "eq_ratio must be in (0, 1), got 1");
+  p = equilibrium_program(1);
+  p.eq_every = 0;
+  EXPECT_EQ(validate(p), "eq_every must be >= 1, got 0");
+  // increments of 23200/10 N at 2.32e4 N/s last 0.1 s at full rate: smooth 0.2 is too long
+  p = equilibrium_program(10);
+  p.smooth = 0.2;
+  EXPECT_EQ(validate(p), "smooth 0.2 must not exceed the shortest load increment's time at full rate, 0.1 (stages 10)");
+}
+
+TEST(LoadProgramEquilibrium, SegmentsSplitEachRampIntoHeldIncrements) {
+  const LoadProgram prog(equilibrium_program(3));
+  const auto &g = prog.segments();
+  // per cycle: 3 increments and 2 stage holds up, the peak hold, the same down, the trough hold
+  ASSERT_EQ(g.size(), 3u * 12u);
+  const double up = 23200.0 / 3;
+  EXPECT_EQ(g[0].from, 800.0);
+  EXPECT_NEAR(g[0].to, 800.0 + up, 1e-9);
+  EXPECT_TRUE(g[1].hold);
+  EXPECT_EQ(g[1].phase, LoadPhase::kLoading);
+  EXPECT_EQ(g[1].stage, 1);
+  EXPECT_EQ(g[1].duration, 0.0);  // a stage hold has no minimum time
+  EXPECT_EQ(g[4].to, 24000.0);    // the last increment ends exactly at the peak
+  EXPECT_EQ(g[5].phase, LoadPhase::kHoldPeak);
+  EXPECT_EQ(g[5].duration, 0.1);
+  EXPECT_EQ(g[10].to, 800.0);
+  EXPECT_EQ(g[11].phase, LoadPhase::kHoldTrough);
+  EXPECT_EQ(g[11].duration, 0.2);
+  EXPECT_NEAR(g[0].duration, up / 2.32e4, 1e-12);  // smooth 0 in this program
+  // ramps plus minimum holds: the same as the program without stages
+  EXPECT_NEAR(prog.cycles_duration(), 3 * 2.3, 1e-9);
+}
+
+TEST(LoadProgramEquilibrium, AHoldEndsAtTheFirstMeasurementThatMeetsTheCriteriaAfterItsMinimum) {
+  const double dt = 1e-3;
+  LoadProgram prog(equilibrium_program(1));
+  prog.set_state({true, -1.0, 0.0});
+  // the ramp ends on time (1 s) whatever the criteria
+  EXPECT_EQ(run_segment(prog, dt, 5000, [](long) { return true; }), 1000);
+  EXPECT_EQ(prog.phase(), LoadPhase::kHoldPeak);
+  EXPECT_TRUE(prog.holding());
+  EXPECT_EQ(prog.target(), 24000.0);
+  // met from the start, measured every 30 steps: not before the minimum 0.1 s, then at the first measurement
+  EXPECT_EQ(run_segment(prog, dt, 5000, [](long) { return true; }, 30), 120);
+  EXPECT_EQ(prog.phase(), LoadPhase::kUnloading);
+  EXPECT_FALSE(prog.holding());
+  EXPECT_EQ(prog.state().settled, 1);
+  EXPECT_EQ(prog.target(), 24000.0);  // the unloading starts from the hold's level
+  // unloading ramp, then the trough hold: met only from step 700 on, measured every 50 steps
+  EXPECT_EQ(run_segment(prog, dt, 5000, [](long) { return false; }), 1000);
+  EXPECT_EQ(prog.phase(), LoadPhase::kHoldTrough);
+  EXPECT_EQ(run_segment(prog, dt, 5000, [](long n) { return n >= 700; }, 50), 700);
+  EXPECT_EQ(prog.phase(), LoadPhase::kLoading);
+  EXPECT_EQ(prog.cycle(), 2);
+  // a hold that never settles ends at eq_max = 2 s, counted apart
+  run_segment(prog, dt, 5000, [](long) { return false; });
+  EXPECT_EQ(run_segment(prog, dt, 5000, [](long) { return false; }), 2000);
+  EXPECT_EQ(prog.state().unsettled, 1);
+  EXPECT_EQ(prog.state().settled, 2);
+  EXPECT_EQ(prog.phase(), LoadPhase::kUnloading);
+}
+
+TEST(LoadProgramEquilibrium, ProgressNeverFallsAndIsOneOnlyWhenDone) {
+  const double dt = 1e-3;
+  LoadProgram prog(equilibrium_program(2));
+  prog.set_state({true, -1.0, 0.0});
+  double last = 0.0;
+  long n = 0;
+  int stage_holds = 0;
+  bool was_holding = false;
+  while (!prog.done() && n < 100000) {
+    prog.advance(dt);
+    ++n;
+    prog.conclude(n % 10 == 0, n % 370 == 0);  // settles now and then
+    EXPECT_GE(prog.progress(), last);
+    if (!prog.done()) {
+      EXPECT_LT(prog.progress(), 1.0);
+    }
+    if (prog.holding() && !was_holding && prog.stage() == 1) ++stage_holds;
+    was_holding = prog.holding();
+    last = prog.progress();
+  }
+  EXPECT_TRUE(prog.done());
+  EXPECT_EQ(prog.progress(), 1.0);
+  EXPECT_EQ(prog.phase(), LoadPhase::kDone);
+  EXPECT_EQ(prog.target(), 800.0);
+  EXPECT_EQ(stage_holds, 2 * 3);  // one in each ramp of the 3 cycles
+  EXPECT_EQ(prog.state().settled + prog.state().unsettled, 3 * 4);
+}
+
+// A restart record without equilibrium state (format version 1) continues at
+// the segment its time gives with every hold at its minimum: with one stage the
+// same cycle, phase and target as the time-based program.
+TEST(LoadProgramEquilibrium, TimeOfAnOlderRecordMapsOntoTheSegments) {
+  const LoadProgramParams timed = paper_program();
+  const LoadProgramParams eq = equilibrium_program(1);
+  for (double t : {0.3, 1.05, 1.35, 2.2, 2.55, 6.75, 7.0}) {
+    LoadProgram a(timed), b(eq);
+    a.set_state({true, -1.0, t});
+    b.set_state({true, -1.0, 0.0});
+    b.set_time(t);
+    EXPECT_EQ(a.cycle(), b.cycle()) << t;
+    EXPECT_EQ(a.phase(), b.phase()) << t;
+    EXPECT_NEAR(a.target(), b.target(), 1e-6) << t;
+    EXPECT_EQ(a.done(), b.done()) << t;
   }
 }
