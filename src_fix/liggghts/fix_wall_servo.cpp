@@ -323,6 +323,10 @@ void FixWallServo::init() {
   check_timestep();
   if (motion_ == kServoProgram && program_.params().equilibrium()) {
     check_equilibrium_order();
+    if (program_.params().eq_ratio > 0.0 && (!force->pair || !force->pair_style || !std::strstr(force->pair_style, "gran")))
+      fail(std::string("eq_ratio: the force ratio needs the contacts of a granular pair style (its mean contact force), "
+                       "found pair style '") + (force->pair_style ? force->pair_style : "none") +
+           "'; without one use eq_speed alone");
     if (program_.params().eq_ratio > 0.0 && (!pair_pass_ || !pair_pass_->current()))
       pair_pass_ = soilbag::PairContactPass::create(lmp, soilbag::StyleArgs(lmp, "Fix", kStyle, id), id);
   }
@@ -825,7 +829,11 @@ void FixWallServo::restart(char *buf) {
       v1 = true;
       list = old;
     } else {
-      fail("the restart file's record of this fix " + problem);
+      std::string text = problem;
+      const std::string reads = "this build reads version " + std::to_string(kRecordVersion);
+      const size_t at = text.find(reads);
+      if (at != std::string::npos) text.replace(at, reads.size(), "this build reads versions 1 and 2");
+      fail("the restart file's record of this fix " + text);
     }
   }
   bool sound = list.size() == static_cast<size_t>(v1 ? kRestartSizeV1 : kRestartSize);

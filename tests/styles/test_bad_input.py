@@ -123,6 +123,10 @@ NON_FINITE = [
     case("wall program hold_preload NaN", W, fin("Fix wall/servo w", "hold_preload", "NaN"),
          args=WP + " hold_preload NaN"),
     case("wall program tolerance inf", W, fin("Fix wall/servo w", "tolerance", "inf"), args=WP + " tolerance inf"),
+    case("wall program eq_ratio nan", W, fin("Fix wall/servo w", "eq_ratio", "nan"), args=WP + " eq_ratio nan"),
+    case("wall program eq_speed inf", W, fin("Fix wall/servo w", "eq_speed", "inf"), args=WP + " eq_speed inf"),
+    case("wall program eq_max nan", W, fin("Fix wall/servo w", "eq_max", "nan"),
+         args=WP + " eq_ratio 1e-5 eq_max nan"),
     case("wall fix_modify alpha inf", W, fin("Fix wall/servo w", "alpha", "inf"), args=WS,
          extra="fix_modify w alpha inf"),
     case("damping gamma_l nan", "damping_errors.in", fin("Fix damping/cundall d", "gamma_l", "nan"), args="nan 0.3"),
@@ -165,6 +169,10 @@ WRAPS = [
     case("wall cycles 2^32+1", W, f"Fix wall/servo w: cycles must be <= {MAXINT}, got {WRAP}", args=WP + f" cycles {WRAP}"),
     case("wall cycles beyond long", W, f"Fix wall/servo w: cycles must be <= {MAXINT}, got 99999999999999999999",
          args=WP + " cycles 99999999999999999999"),
+    case("wall stages 2^32+1", W, f"Fix wall/servo w: stages must be <= {MAXINT}, got {WRAP}",
+         args=WP + f" eq_ratio 1e-5 eq_max 1 stages {WRAP}"),
+    case("wall eq_every 2^32+1", W, f"Fix wall/servo w: eq_every must be <= {MAXINT}, got {WRAP}",
+         args=WP + f" eq_ratio 1e-5 eq_max 1 eq_every {WRAP}"),
     case("wall type 2^32+1", W, f"Fix wall/servo w: keyword 'type': atom type must be an integer in 1..2, got '{WRAP}'",
          args=f"y 0.04 below kn 1e6 type {WRAP} kn 1e6 fixed"),
     case("damping scale type 2^32+1", "damping_errors.in",
@@ -428,7 +436,7 @@ def restart_cases(data: bytes) -> list[Case]:
                   "start with the package's record header (written by an older version of the package, or "
                   "damaged)", damaged["magic"]),
         with_file("damaged: wall record version", "Fix wall/servo floor: the restart file's record of this fix is in "
-                  "format version 7; this build reads version 1", damaged["version"]),
+                  "format version 7; this build reads versions 1 and 2", damaged["version"]),
         with_file("damaged: energy record count", ("Fix energy/balance eb: the restart file's record of this fix "
                   "declares 1000 values but holds", "(truncated or damaged)"), damaged["count"]),
         with_file("damaged: bag per-atom bond index", ("Fix bag/chain bag: the restart file's per-atom record of atom "
@@ -445,6 +453,42 @@ def restart_cases(data: bytes) -> list[Case]:
     ]
 
 
+
+
+def fnv1a(data: bytes) -> float:
+    """src_fix/core/restart_record.cpp: record_checksum."""
+    h = 2166136261
+    for b in data:
+        h = ((h ^ b) * 16777619) & 0xFFFFFFFF
+    return float(h)
+
+
+def as_version_1(data: bytes) -> bytes:
+    """The restart file with both wall/servo records rewritten in format version 1
+    (before the equilibrium control): 10 values, header and checksum to match."""
+    for nth in (0, 1):
+        at = record_offset(data, "wall/servo", nth)
+        version, count = struct.unpack_from("<2d", data, at + 16)
+        assert (version, count) == (2.0, 19.0)
+        payload = data[at + 40:at + 40 + 80]
+        data = patched(data, at + 16, struct.pack("<3d", 1.0, 10.0, fnv1a(payload)))
+    return data
+
+
+def test_restart_record_of_format_version_1_still_reads(tmp_path, restart_file):
+    """A wall/servo record of format version 1 (written before the equilibrium
+    control) continues the walls exactly as the version-2 record it was cut from,
+    without a restart message."""
+    outputs = {}
+    for name, blob in (("v2", restart_file), ("v1", as_version_1(restart_file))):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "state.restart").write_bytes(blob)
+        res = run(RST, folder, np=2, read=1, steps=200, timeout=120)
+        assert not [w for w in res.warnings() if "restart file" in w], res.warnings()
+        outputs[name] = [line for line in res.output.splitlines() if line.split()[:1] and
+                         line.split()[0].isdigit() and len(line.split()) == 5]
+    assert len(outputs["v2"]) >= 3 and outputs["v1"] == outputs["v2"]
 
 
 def test_restart_read_back_as_written_draws_no_restart_message(tmp_path, restart_file):

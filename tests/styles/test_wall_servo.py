@@ -384,6 +384,38 @@ ERRORS = [
     ("y 0.04 below kn 1e6 servo program max 1000 cycles 1.5", "Fix wall/servo w: cycles must be an integer, got '1.5'"),
     ("y 0.04 below kn 1e6 servo program max 1000 rate fast", "Fix wall/servo w: rate must be a number, got 'fast'"),
     ("y 0.04 below kn 1e6 fixed max 100", "Fix wall/servo w: keyword 'max' belongs to 'servo program'"),
+    # equilibrium control
+    ("y 0.04 below kn 1e6 fixed eq_ratio 1e-5", "Fix wall/servo w: keyword 'eq_ratio' belongs to 'servo program'"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 0", "Fix wall/servo w: eq_ratio must be in (0, 1), got 0"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1.5", "Fix wall/servo w: eq_ratio must be in (0, 1), got 1.5"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_speed 0 eq_max 1", "Fix wall/servo w: eq_speed must be > 0, got 0"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_speed -1e-3 eq_max 1",
+     "Fix wall/servo w: eq_speed must be > 0, got -1e-3"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max -1",
+     "Fix wall/servo w: eq_max must be > 0, got -1"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5",
+     "Fix wall/servo w: servo program: equilibrium control (eq_ratio, eq_speed) needs eq_max > 0, the maximum time "
+     "of a hold; got 0"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_max 1",
+     "Fix wall/servo w: servo program: eq_max needs equilibrium control (eq_ratio and/or eq_speed)"),
+    ("y 0.04 below kn 1e6 servo program max 1000 stages 3",
+     "Fix wall/servo w: servo program: stages 3 needs equilibrium control (eq_ratio and/or eq_speed): each increment "
+     "is held to equilibrium"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1 stages 0",
+     "Fix wall/servo w: stages must be >= 1, got 0"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1 stages 2.5",
+     "Fix wall/servo w: stages must be an integer, got '2.5'"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1 eq_every 0",
+     "Fix wall/servo w: eq_every must be >= 1, got 0"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 0.5 hold_peak 1",
+     "Fix wall/servo w: servo program: eq_max 0.5 must not be below hold_peak 1 or hold_trough 0 (the minimum hold "
+     "times)"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1 stages 5 smooth 0.02",
+     "Fix wall/servo w: servo program: smooth 0.02 must not exceed the shortest load increment's time at full rate, "
+     "0.00833333 (stages 5)"),
+    ("y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1",
+     "Fix wall/servo w: eq_ratio: the force ratio needs the contacts of a granular pair style (its mean contact "
+     "force), found pair style 'none'; without one use eq_speed alone"),
     ("y 0.04 below kn 1e6 fixed alpha 0.5",
      "Fix wall/servo w: keyword 'alpha' needs a servo motion ('servo target' or 'servo program')"),
     ("y 0.04 below kn 1e6 servo target v_f alpha 1.5", "Fix wall/servo w: alpha must be in (0,1], got 1.5"),
@@ -441,6 +473,26 @@ def test_error_without_granular_atoms(tmp_path, ranks):
 def test_init_and_fix_modify_errors(tmp_path, ranks, extra, message):
     res = run("wall_servo_errors.in", tmp_path, np=ranks, check=False, timeout=60,
               args="y 0.04 below kn 1e6 servo target v_f", extra=extra)
+    assert message in error_message(res)
+
+
+@pytest.mark.parametrize("before,extra,message", [
+    ("", "fix g all gravity 9.81 vector 0 -1 0",
+     "Fix wall/servo w: eq_ratio: fix(es) g (gravity) come after this fix and may add force that the force ratio "
+     "would miss; define this fix after every force-producing fix (and before fix damping/cundall)"),
+    ("fix d all damping/cundall 0.3 0.3", "",
+     "Fix wall/servo w: eq_ratio: fix damping/cundall d comes before this fix, so the force ratio would see the "
+     "damped force; define fix damping/cundall after this fix"),
+])
+def test_equilibrium_control_needs_every_force_before_it(tmp_path, ranks, before, extra, message):
+    """The force ratio sums the total force on the particles in this fix's
+    post_force: a later force-producing fix, or an earlier damping, is an error."""
+    variables = dict(args="y 0.04 below kn 1e6 servo program max 1000 eq_ratio 1e-5 eq_max 1")
+    if before:
+        variables["before"] = before
+    if extra:
+        variables["extra"] = extra
+    res = run("wall_servo_errors.in", tmp_path, np=ranks, check=False, timeout=60, **variables)
     assert message in error_message(res)
 
 
