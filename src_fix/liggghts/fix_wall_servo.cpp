@@ -34,6 +34,7 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "output.h"
+#include "pair.h"
 #include "restart_check.h"
 #include "restart_record.h"
 #include "style_args.h"
@@ -89,7 +90,6 @@ FixWallServo::FixWallServo(LAMMPS *lmp, int narg, char **arg)
       force_count_(0), reduced_count_(-1), target_(0.0), local_array_(nullptr), local_max_(0),
       eq_ratio_(-1.0), eq_speed_(-1.0), check_pos_(0.0), since_check_(-1.0),
       discard_peratom_(false) {
-  contact_sums_.fix = this;
   for (int k = 0; k < kNumSums; ++k) local_[k] = total_[k] = 0.0;
   const soilbag::StyleArgs args(lmp, "Fix", kStyle, id);
 
@@ -327,8 +327,13 @@ void FixWallServo::init() {
       fail(std::string("eq_ratio: the force ratio needs the contacts of a granular pair style (its mean contact force), "
                        "found pair style '") + (force->pair_style ? force->pair_style : "none") +
            "'; without one use eq_speed alone");
-    if (program_.params().eq_ratio > 0.0 && (!pair_pass_ || !pair_pass_->current()))
-      pair_pass_ = soilbag::PairContactPass::create(lmp, soilbag::StyleArgs(lmp, "Fix", kStyle, id), id);
+    if (program_.params().eq_ratio > 0.0) {
+      std::vector<std::string> ignored;  // (rolling friction, cohesion: not in kn delta)
+      const soilbag::PairContactLaw law =
+          soilbag::read_pair_contact_law(lmp, soilbag::StyleArgs(lmp, "Fix", kStyle, id), ignored);
+      pair_kn_.assign(law.table.size(), 0.0);
+      for (size_t k = 0; k < law.table.size(); ++k) pair_kn_[k] = law.table[k].kn;
+    }
   }
   if (comm->me == 0) {
     for (int t = 1; t <= atom->ntypes; ++t)
@@ -371,34 +376,54 @@ void FixWallServo::check_equilibrium_order() {
 
 // The equilibrium measure of this step (collective; every eq_every steps, after
 // this wall's contact forces, so the particles' forces are complete):
-//   force ratio = (sum |f_i| / N) / (sum |f_c| / N_c), f_i the total force on
-//   each of the N particles of the group (x and y in 2D), f_c the force of each
-//   of the N_c touching particle pairs of the group (the pair style's contacts),
-//   as the sample preparation's criterion; -1 without contacts;
+//   force ratio = (sum |f_i| / N) / (sum kn_c delta_c / N_c), f_i the total
+//   force on each of the N particles of the group (x and y in 2D), kn_c delta_c
+//   the normal spring force of each of the N_c touching particle pairs of the
+//   group (overlap delta_c > 0 from the positions and radii, kn_c of its type
+//   pair from the pair style's law), as the sample preparation computes its
+//   criterion (kn_ss times the mean overlap); -1 without contacts;
 //   plate speed = |wall travel since the last measurement| / its time, -1 at the
 //   first measurement.
+// Cost: a loop over the group's particles and one over the pair style's
+// neighbour list (distances only), and one MPI_Allreduce of 4 numbers.
 // Returns whether the criteria in use hold.
 bool FixWallServo::measure_equilibrium() {
   const core::LoadProgramParams &p = program_.params();
-  double local[4] = {0.0, 0.0, 0.0, 0.0}, all[4];
   if (p.eq_ratio > 0.0) {
-    const int nlocal = atom->nlocal, dim = domain->dimension;
-    double **f = atom->f;
-    const int *mask = atom->mask;
-    double sum = 0.0, n = 0.0;
+    const int nlocal = atom->nlocal, dim = domain->dimension, ntypes = atom->ntypes;
+    double **f = atom->f, **x = atom->x;
+    const double *radius = atom->radius;
+    const int *mask = atom->mask, *type = atom->type;
+    const auto *tag = atom->tag;
+    double local[4] = {0.0, 0.0, 0.0, 0.0}, all[4];
     for (int i = 0; i < nlocal; ++i) {
       if (!(mask[i] & groupbit)) continue;
       const double fz = dim == 3 ? f[i][2] : 0.0;
-      sum += std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + fz * fz);
-      n += 1.0;
+      local[0] += std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + fz * fz);
+      local[1] += 1.0;
     }
-    contact_sums_.sum = contact_sums_.count = 0.0;
-    soilbag::PairContactPass &pass = *pair_pass_;
-    pass.run(pass.list()->ilist, pass.list()->inum, &contact_sums_);
-    local[0] = sum;
-    local[1] = n;
-    local[2] = contact_sums_.sum;
-    local[3] = contact_sums_.count;
+    const NeighList *list = force->pair->list;
+    const bool newton = force->newton_pair;
+    const double *special_lj = force->special_lj;
+    for (int ii = 0; ii < list->inum; ++ii) {
+      const int i = list->ilist[ii];
+      if (!(mask[i] & groupbit)) continue;
+      const int *jlist = list->firstneigh[i];
+      const int jnum = list->numneigh[i];
+      const double *kn_i = &pair_kn_[type[i] * (ntypes + 1)];
+      for (int jj = 0; jj < jnum; ++jj) {
+        if (special_lj[(jlist[jj] >> SBBITS) & 3] == 0.0) continue;  // as the pair's compute()
+        const int j = jlist[jj] & NEIGHMASK;
+        if (!(mask[j] & groupbit)) continue;
+        // with newton off a pair with a ghost is listed on both ranks: the owner of the lower tag counts it
+        if (j >= nlocal && !newton && tag[i] > tag[j]) continue;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double rsq = dx * dx + dy * dy + dz * dz, radsum = radius[i] + radius[j];
+        if (rsq >= radsum * radsum) continue;
+        local[2] += kn_i[type[j]] * (radsum - std::sqrt(rsq));
+        local[3] += 1.0;
+      }
+    }
     MPI_Allreduce(local, all, 4, MPI_DOUBLE, MPI_SUM, world);
     eq_ratio_ = (all[1] > 0.0 && all[3] > 0.0 && all[2] > 0.0) ? (all[0] / all[1]) / (all[2] / all[3]) : -1.0;
   }
@@ -408,16 +433,6 @@ bool FixWallServo::measure_equilibrium() {
   const bool ratio_ok = !(p.eq_ratio > 0.0) || (eq_ratio_ >= 0.0 && eq_ratio_ < p.eq_ratio);
   const bool speed_ok = !(p.eq_speed > 0.0) || (eq_speed_ >= 0.0 && eq_speed_ < p.eq_speed);
   return ratio_ok && speed_ok;
-}
-
-void FixWallServo::ContactSums::add_pair_contact(int i, int j, double fx, double fy, double fz) {
-  const Atom *atom = fix->atom;
-  // With newton off a contact with a ghost is computed by both ranks: the one
-  // owning the atom of lower tag counts it (as fix stress/region).
-  if (j >= atom->nlocal && !fix->force->newton_pair && atom->tag[i] > atom->tag[j]) return;
-  if (!(atom->mask[i] & fix->groupbit) || !(atom->mask[j] & fix->groupbit)) return;
-  sum += std::sqrt(fx * fx + fy * fy + fz * fz);
-  count += 1.0;
 }
 
 // A hold that reached eq_max without equilibrium: rank 0 says so (the outputs

@@ -127,14 +127,7 @@ class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource
 
   // Equilibrium control of the load program (keywords eq_ratio, eq_speed): the
   // measurement every eq_every steps, in post_force after this wall's contacts.
-  struct ContactSums : public soilbag::PairContactReceiver {
-    FixWallServo *fix = nullptr;
-    double sum = 0.0;    // sum of |f| over the group's particle contacts (counted once)
-    double count = 0.0;
-    void add_pair_contact(int i, int j, double fx, double fy, double fz) override;
-  };
-  std::unique_ptr<soilbag::PairContactPass> pair_pass_;  // only with eq_ratio
-  ContactSums contact_sums_;
+  std::vector<double> pair_kn_;  // eq_ratio: kn of each type pair (ti * (ntypes + 1) + tj) of the pair style
   double eq_ratio_;          // force ratio at the last measurement, -1 none (or not measurable)
   double eq_speed_;          // mean plate speed over the last measurement interval, -1 none
   double check_pos_;         // wall position at the last measurement

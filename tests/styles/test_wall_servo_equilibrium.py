@@ -1,9 +1,9 @@
 """Equilibrium-controlled holds of fix wall/servo's load program (eq_ratio,
 eq_speed, eq_max, eq_every, stages) on a 360-disk packing between plates, in
 both engines at 1 and 2 ranks, against the force ratio computed independently
-from dumps of the particles' total forces (fix store/force before the damping)
-and of every particle contact (compute pair/gran/local), and the plate speed
-from the plate's positions."""
+from dumps of the particles (positions, radii, and their total forces from fix
+store/force before the damping; the contacts found by brute force), and the
+plate speed from the plate's positions."""
 from __future__ import annotations
 
 import numpy as np
@@ -16,21 +16,18 @@ from wall_servo_helpers import DONE, HOLD_PEAK, HOLD_TROUGH, LOADING, UNLOADING
 DT, EVERY = 2e-5, 100
 
 
-def dumped_force_ratios(folder):
-    """{step: mean |total force| of the particles / mean |force| of the contacts}
-    from forces.dump and contacts.dump (a contact of two ranks' atoms is listed by
-    both with newton off: counted once by its pair of IDs)."""
-    forces = {f.step: f for f in read_dump(folder / "forces.dump")}
+def dumped_force_ratios(folder, kn=1e7):
+    """{step: mean |total force| of the particles / mean normal spring force
+    kn delta of the touching pairs} from forces.dump (positions, radii, forces),
+    the touching pairs found by brute force (the deck's kn for every type pair)."""
     out = {}
-    for c in read_dump(folder / "contacts.dump"):
-        a, b = c["c_pgl[1]"].astype(int), c["c_pgl[2]"].astype(int)
-        mag = np.hypot(c["c_pgl[4]"], c["c_pgl[5]"])
-        unique = {}
-        for i, j, m in zip(a, b, mag):
-            unique[(min(i, j), max(i, j))] = m
-        f = forces[c.step]
+    for f in read_dump(folder / "forces.dump"):
+        x, y, r = f["x"], f["y"], f["radius"]
+        dist = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+        overlap = np.triu(r[:, None] + r[None, :] - dist, 1)
+        touching = overlap > 0
         unbalanced = np.hypot(f["f_unbal[1]"], f["f_unbal[2]"]).mean()
-        out[c.step] = unbalanced / np.mean(list(unique.values())) if unique else -1.0
+        out[f.step] = unbalanced / (kn * overlap[touching].mean()) if touching.any() else -1.0
     return out
 
 
