@@ -74,6 +74,16 @@ CASES = [
     c("cyclic snapshots 2", CYC, must("soilbag_cyclic", "snapshots", "2", "one of 0, 1"), scene=True, snapshots=2),
     c("cyclic restart missing", CYC, must("soilbag_cyclic", "restart", "no/such.restart",
                                           "an existing, readable file"), R12, True, restart="no/such.restart"),
+    c("cyclic eq_ratio 1", CYC, must("soilbag_cyclic", "eq_ratio", "1", "a finite number >= 0 and < 1"), scene=True,
+      eq_ratio=1),
+    c("cyclic eq_ratio nan", CYC, must("soilbag_cyclic", "eq_ratio", "nan", "a finite number >= 0 and < 1"), R12, True,
+      eq_ratio="nan"),
+    c("cyclic eq_rate negative", CYC, must("soilbag_cyclic", "eq_rate", "-1e-3", "a finite number >= 0"), scene=True,
+      eq_rate="-1e-3"),
+    c("cyclic eq_every 0", CYC, must("soilbag_cyclic", "eq_every", "0", "an integer >= 1"), scene=True, eq_every=0),
+    c("cyclic eq_max inf", CYC, must("soilbag_cyclic", "eq_max", "inf", "a finite number > 0"), scene=True,
+      eq_max="inf"),
+    c("cyclic stages 1.5", CYC, must("soilbag_cyclic", "stages", "1.5", "an integer >= 1"), scene=True, stages=1.5),
     c("cyclic dt negative", CYC, must("soilbag_cyclic", "dt", "-1e-6", "a finite number >= 0"), scene=True, dt="-1e-6"),
     # the includes' variables (decks/lib: materials, plates), checked where the deck includes them
     # (after reading the data file; the cyclic test's after its restart file)
