@@ -8,7 +8,12 @@
      2. contact forces of the particles near the wall (src_fix/core/wall_contact.h);
      3. servo modes: sum the normal force and contact stiffness over all ranks,
         advance the load program, decide the velocity for the next step
-        (src_fix/core/servo_controller.h).
+        (src_fix/core/servo_controller.h); with the program's equilibrium
+        control, every eq_every steps first the equilibrium measure (force
+        ratio over the group, plate speed: measure_equilibrium()), which may end
+        a hold.  The forces on the particles are complete here only if every
+        force-producing fix comes before this one and fix damping/cundall
+        after it (checked in init() when eq_ratio is used).
    In setup() the same runs without moving the wall or advancing histories, and
    keeps a velocity already decided for this step (restart or consecutive runs),
    so a restarted run continues the uninterrupted one. */
