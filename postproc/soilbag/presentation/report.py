@@ -220,6 +220,26 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) ->
     return lines
 
 
+def equilibrium_banner(runs: dict) -> list[str]:
+    """The report's words on holds that ended at fix wall/servo's eq_max without
+    equilibrium (the columns unsettled[-], settled[-] of runs with equilibrium
+    control, decks/soilbag_cyclic eq_ratio / eq_rate); nothing for runs without
+    the control or whose holds all settled."""
+    lines = []
+    for label, r in runs.items():
+        d = r.data
+        if "unsettled[-]" not in d or not len(d["unsettled[-]"]):
+            continue
+        bad, good = int(d["unsettled[-]"][-1]), int(d["settled[-]"][-1])
+        if bad > 0:
+            first = int(np.argmax(d["unsettled[-]"] > 0))
+            lines += [f"> **{bad} of the {bad + good} equilibrium holds of `{label}` ended at the maximum hold time "
+                      f"without equilibrium** (the first by t = {float(d['t[s]'][first]):.3f} s, cycle "
+                      f"{int(d['cycle[-]'][first])}; the run's warnings name each): the states at their ends are not "
+                      "in equilibrium by the run's own criteria; read the numbers taken there with that in mind.", ""]
+    return lines
+
+
 def leak_banner(runs: dict[str, an.Run], prep=None) -> list[str]:
     """The report's first words when soil left a bag or a bond opened beyond the
     leak limit (how many, when, where); otherwise one line saying it did not."""
@@ -314,6 +334,7 @@ def write_report(path: Path, runs: dict[str, an.Run], figs: dict[str, Path], str
     if made_by:
         lines += [made_by, ""]
     lines += leak_banner(runs, prep)
+    lines += equilibrium_banner(runs)
     stack = f"a stack of {g.nbags} bags, each " if g.nbags > 1 else ""
     n_bag = scene.n_bag if scene else g.n_bonds
     dom = (f"three circular domains of radius {1e3 * float(v['r_dom']):.1f} mm at x = -{float(v['x_side']):g}, 0, "
