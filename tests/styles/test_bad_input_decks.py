@@ -83,7 +83,8 @@ CASES = [
     c("cyclic eq_every 0", CYC, must("soilbag_cyclic", "eq_every", "0", "an integer >= 1"), scene=True, eq_every=0),
     c("cyclic eq_max inf", CYC, must("soilbag_cyclic", "eq_max", "inf", "a finite number > 0"), scene=True,
       eq_max="inf"),
-    c("cyclic stages 1.5", CYC, must("soilbag_cyclic", "stages", "1.5", "an integer >= 1"), scene=True, stages=1.5),
+    c("cyclic eq_stages 1.5", CYC, must("soilbag_cyclic", "eq_stages", "1.5", "an integer >= 1"), scene=True,
+      eq_stages=1.5),
     c("cyclic dt negative", CYC, must("soilbag_cyclic", "dt", "-1e-6", "a finite number >= 0"), scene=True, dt="-1e-6"),
     # the includes' variables (decks/lib: materials, plates), checked where the deck includes them
     # (after reading the data file; the cyclic test's after its restart file)
