@@ -64,3 +64,16 @@ def test_the_deck_command_as_a_module():
     r = subprocess.run([sys.executable, "-m", "soilbag", "deck", str(CYCLIC), "cylces=2"], capture_output=True,
                        text=True)
     assert r.returncode == 2 and "no variable 'cylces'" in r.stderr
+
+
+def test_bench_wrappers_declare_the_deck_they_include():
+    """The benchmark wrappers of the shipped decks include ${deck}: the runner refuses
+    a -var the deck does not declare, so each must declare it (make bench failed
+    on this before)."""
+    from soilbag.io.runner import ROOT, check_variables
+    wrappers = [p for p in (ROOT / "bench").glob("*/in.*") if "include ${deck}" in p.read_text()]
+    assert len(wrappers) >= 4
+    for w in wrappers:
+        text = w.read_text()
+        target = next(l.split()[-1] for l in text.splitlines() if l.startswith("variable deck index"))
+        check_variables(w, {"deck": ROOT / target, "libdir": ROOT / "decks" / "lib", "out": "/tmp/x"}, ROOT)
