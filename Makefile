@@ -80,7 +80,7 @@ study: build
 
 # Soilbags compressed to failure against the paper's strength formula (docs/failure.md):
 # 3 aspect ratios x 3 seeds x 3 fabric strengths, a stiff fabric and a rate check, two runs
-# side by side at 1 rank each (resumable; about 20 minutes on 2 cores)
+# side by side at 1 rank each (resumable; about 15 minutes on 2 cores)
 failure: build
 	@"$(py)" -m soilbag failure --build $(BUILD) --out runs/failure $(FAILURE_ARGS)
 
