@@ -53,7 +53,7 @@ class Progress:
 
     def feed(self, line: str) -> None:
         if line.startswith(("ERROR", "WARNING")):
-            self._print(line)
+            self._print(f"{self.label.strip()}: {line}" if self.label.strip() else line)  # whose, when several run
             return
         values = numeric_words(line)
         if values is None:
