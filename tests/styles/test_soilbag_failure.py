@@ -1,4 +1,5 @@
-"""The failure deck (decks/soilbag_failure) on a reduced soilbag, at 1 and 2 ranks:
+"""The failure deck (decks/soilbag_failure) on a reduced soilbag, at 1 and 2 ranks
+(and in LAMMPS at 1 rank when it was built):
 the bag is compressed until its fabric tears, the run finishes, the tear is
 recorded, and the peak is reported (issue 18).
 
@@ -23,7 +24,7 @@ import pytest
 
 from soilbag.analysis.failure import FailureRun, matsuoka_limit
 from soilbag.io.readers import read_table
-from soilbag.io.runner import ROOT, run_deck
+from soilbag.io.runner import ROOT, engine_available, run_deck
 from soilbag.model import formulas as f
 
 GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
@@ -31,16 +32,21 @@ PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax
 T_F = 1000.0
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["np1", "np2"])
+# LAMMPS at 1 rank (its sample prepared in LAMMPS: restart files are the engine's own)
+@pytest.fixture(scope="module", params=[("liggghts", 1), ("liggghts", 2), ("lammps", 1)],
+                ids=["liggghts-np1", "liggghts-np2", "lammps-np1"])
 def failure_run(request, tmp_path_factory):
-    ranks = request.param
-    folder = tmp_path_factory.mktemp(f"failure_np{ranks}")
+    engine, ranks = request.param
+    if not engine_available(engine):
+        pytest.skip(f"{engine} driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev "
+                    "libfmt-dev)")
+    folder = tmp_path_factory.mktemp(f"failure_{engine}_np{ranks}")
     subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
                    check=True, capture_output=True)
     lib = ROOT / "decks/lib"
-    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600,
+    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600, engine=engine,
              variables={"libdir": lib, "out": folder, **PREP})
-    res = run_deck(ROOT / "decks/soilbag_failure/in.soilbag_failure", folder, np=ranks, timeout=900,
+    res = run_deck(ROOT / "decks/soilbag_failure/in.soilbag_failure", folder, np=ranks, timeout=900, engine=engine,
                    variables={"libdir": lib, "out": folder, "T_f": T_F, "erate": 0.5})
     return folder, res
 
