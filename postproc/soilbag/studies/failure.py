@@ -32,30 +32,10 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.failure import FailureRun, stress_strain_figure, torn_bag_figure
+from ..analysis.statistics import stats
 
 PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150}
 REF_COUNT, REF_B, REF_H = 100, 0.2, 0.06     # the suite's reduced bag: 100 soil disks in B 0.2 x H 0.06
-# Student's t, 97.5 % quantile, by degrees of freedom (the 95 % interval of a mean)
-T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-        15: 2.131, 20: 2.086, 30: 2.042}
-
-
-def t975(dof: int) -> float:
-    if dof <= 0:
-        return float("nan")
-    keys = sorted(T975)
-    return T975[max(k for k in keys if k <= dof)] if dof <= 30 else 1.96
-
-
-def stats(values) -> dict:
-    """Mean, sample standard deviation and the 95 % interval of the mean (t)."""
-    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
-    n = len(v)
-    if n == 0:
-        return {"n": 0, "mean": float("nan"), "sd": float("nan"), "ci95": float("nan")}
-    sd = float(v.std(ddof=1)) if n > 1 else float("nan")
-    return {"n": n, "mean": float(v.mean()), "sd": sd, "ci95": t975(n - 1) * sd / math.sqrt(n) if n > 1 else
-            float("nan")}
 
 
 def soil_count(B: float, H: float) -> int:
