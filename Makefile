@@ -1,7 +1,7 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, failure, clean, help.
+# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, failure, ensemble, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
@@ -9,7 +9,8 @@
 #            ENGINE (the engine of `make run`: liggghts, default, or lammps: build/lmp-soilbag),
 #            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old"),
 #            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100"),
-#            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1").
+#            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1"),
+#            ENSEMBLE_ARGS (options of python3 -m soilbag ensemble, e.g. "--seeds 1 2 3 -- --cycles 1").
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -28,7 +29,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench soak stability biaxial study failure clean help
+.PHONY: all run test deps configure build bench soak stability biaxial study failure ensemble clean help
 
 all: build
 
@@ -83,6 +84,12 @@ study: build
 # side by side at 1 rank each (resumable; about 15 minutes on 2 cores)
 failure: build
 	@"$(py)" -m soilbag failure --build $(BUILD) --out runs/failure $(FAILURE_ARGS)
+
+# The paper's cyclic test over 8 independently generated samples (issue 13): mean, sd and
+# 95 % interval of every report output; runs/ensemble/results.md (resumable; about 30 minutes
+# on 2 cores; ENSEMBLE_ARGS="--seeds 1 2 3 -- --cycles 1" for a shorter one)
+ensemble: build
+	@"$(py)" -m soilbag ensemble --build $(BUILD) --out runs/ensemble $(ENSEMBLE_ARGS)
 
 clean:
 	rm -rf $(BUILD) runs

@@ -10,6 +10,7 @@
     stability  the stiff and extreme cases (``make stability``)
     study      error against run time of the cyclic test (``make study``)
     failure    bags compressed to failure against the strength formula (``make failure``)
+    ensemble   the cyclic test over independently generated samples, with intervals (``make ensemble``)
 """
 from __future__ import annotations
 
@@ -28,6 +29,8 @@ COMMANDS = {
     "stability": ("soilbag.studies.stability", "the stiff and extreme cases (make stability)"),
     "study": ("soilbag.studies.accuracy", "error against run time of the cyclic test (make study)"),
     "failure": ("soilbag.studies.failure", "bags compressed to failure against the strength formula (make failure)"),
+    "ensemble": ("soilbag.studies.ensemble", "the cyclic test over independently generated samples, with intervals "
+                 "(make ensemble)"),
 }
 
 

@@ -24,6 +24,10 @@ BAG = str(ROOT / "decks/bag_demo/in.bag_demo")
 # (name, argv of python3 -m soilbag, the message the one line must contain)
 OPTIONS = [
     ("run --np 0", ["run", "--np", "0"], "run: error: argument --np: must be an integer >= 1, got 0"),
+    ("ensemble seeds twice", ["ensemble", "--seeds", "1", "1"], "ensemble: error: --seeds: each seed once, got 1 1"),
+    ("ensemble --seed for a job", ["ensemble", "--", "--seed", "3"], "error: --seed is the ensemble's own"),
+    ("failure --aspect 0", ["failure", "--aspect", "0"], "argument --aspect: must be a finite number > 0, got 0"),
+    ("failure --strengths nan", ["failure", "--strengths", "nan"], "argument --strengths: must be a finite number"),
     ("run --np -2", ["run", "--np", "-2"], "argument --np: must be an integer >= 1, got -2"),
     ("run --np two", ["run", "--np", "two"], "argument --np: expected an integer, got 'two'"),
     ("run --cycles 0", ["run", "--cycles", "0"], "argument --cycles: must be an integer >= 1, got 0"),
