@@ -28,20 +28,9 @@ from ..io.scene import Scene
 from ..io.scene import load as load_scene
 from ..model import formulas as f
 from .cyclic import Geometry, read_leak_events, run_record
+from .statistics import running_mean
 
 DECK = "soilbag_failure"
-
-
-def running_mean(x: np.ndarray, n: int) -> np.ndarray:
-    """Centred running mean over n samples (shortened windows at the ends)."""
-    x = np.asarray(x, dtype=float)
-    if n <= 1 or len(x) == 0:
-        return x.copy()
-    h = n // 2
-    c = np.concatenate([[0.0], np.cumsum(x)])
-    i = np.arange(len(x))
-    lo, hi = np.maximum(i - h, 0), np.minimum(i + h + 1, len(x))
-    return (c[hi] - c[lo]) / (hi - lo)
 
 
 @dataclass
@@ -236,7 +225,9 @@ def report_lines(run: FailureRun, phi: float, c_s: float, strength_source: str) 
     lines = [f"# Compression to failure: {run.folder.name}", "",
              f"Bag B = {run.scene.B:g} m, H = {run.scene.H:g} m (B/H = {run.scene.B / run.scene.H:.2f}), "
              f"{run.scene.n_bonds} bonds, seed {run.scene.seed}; fabric strength T_f = {run.settings['T_f']:g} N/m "
-             f"(sigma_c = {run.settings['sigma_c']:.4g} Pa), pb_kn = {run.geometry.pb_kn:.3g} N/m^3; strain rate "
+             f"(sigma_c = {run.settings['sigma_c']:.4g} Pa), pb_kn = {run.geometry.pb_kn:.3g} N/m^3"
+             + ("" if run.geometry.pb_kn_source == "the run record" else f" ({run.geometry.pb_kn_source})")
+             + f"; strain rate "
              f"{run.settings['erate']:g} /s; sigma_3 = {run.settings['sigma3']:g} Pa.", ""]
     if not run.torn:
         lines += ["**The bag did not tear** (the run stopped at strain "

@@ -26,6 +26,18 @@ T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8
         20: 2.086, 25: 2.060, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
 
 
+def running_mean(x, n: int) -> np.ndarray:
+    """Centred running mean over n samples (n odd; shortened windows at the ends)."""
+    x = np.asarray(x, dtype=float)
+    if n <= 1 or len(x) == 0:
+        return x.copy()
+    h = n // 2
+    c = np.concatenate([[0.0], np.cumsum(x)])
+    i = np.arange(len(x))
+    lo, hi = np.maximum(i - h, 0), np.minimum(i + h + 1, len(x))
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
 def t975(dof: int) -> float:
     """The 97.5 % quantile of Student's t with `dof` degrees of freedom (the
     tabulated value of the largest tabulated dof <= dof: conservative between

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.statistics import running_mean  # noqa: F401 (also biaxial.running_mean, tested)
 from ..io.readers import read_table
 
 DECK = Path("decks") / "biaxial" / "in.biaxial"
@@ -54,18 +55,6 @@ def read_state(folder: str | os.PathLike) -> dict[str, float]:
 
 
 # --- one test ----------------------------------------------------------------------
-
-def running_mean(x: np.ndarray, n: int) -> np.ndarray:
-    """Centred running mean over n samples (n odd; shortened windows at the ends)."""
-    x = np.asarray(x, dtype=float)
-    if n <= 1:
-        return x.copy()
-    h = n // 2
-    c = np.concatenate([[0.0], np.cumsum(x)])
-    i = np.arange(len(x))
-    lo, hi = np.maximum(i - h, 0), np.minimum(i + h + 1, len(x))
-    return (c[hi] - c[lo]) / (hi - lo)
-
 
 @dataclass
 class StressPoint:
