@@ -60,19 +60,39 @@ def aggregate(per_seed: dict[int, dict]) -> list[dict]:
     return rows
 
 
+# the accuracy study's round-off twins (postproc/soilbag/data/accuracy.json, noise_floor: the largest
+# relative difference of two runs of one sample that differ by round-off; absolute for the Eq. 4 differences)
+TWIN_KEYS = {"strain_peak[-]": "eps_peak", "strain_residual[-]": "eps_res", "loop_work[J/m^3]": "W",
+             "T_dem[N/m]": "T_peak", "dyy[-]": "dyy", "dxx[-]": "dxx"}
+
+
+def twin_noise() -> dict:
+    from ..model.calibration import ACCURACY_FILE
+    try:
+        return json.loads(ACCURACY_FILE.read_text()).get("noise_floor", {})
+    except (OSError, ValueError):
+        return {}
+
+
 def markdown(rows: list[dict], provenance: dict) -> list[str]:
     labels = {key: (label, unit, scale) for _, key, label, unit, scale in OUTPUTS}
     labels["outside_end[-]"] = ("soil disks outside the bag at the end", "-", 1.0)
+    noise = twin_noise()
     lines = [f"# The paper's cyclic test over {provenance['seeds']} samples", "",
              f"`{provenance['command']}`, {provenance['date']}, {provenance['machine']}. Means over the samples "
              "± the 95 % interval of the mean (Student's t), the standard deviation (sd) and the coefficient of "
-             "variation (cv = sd / |mean|): the sample-to-sample scatter.", "",
-             "| case | cycle | output | n | mean | ± 95 % | sd | cv |", "|---|---|---|---|---|---|---|---|"]
+             "variation (cv = sd / |mean|): the sample-to-sample scatter; beside it the round-off scatter of one "
+             "sample, the largest difference of the accuracy study's twin runs (relative; for the Eq. 4 differences, "
+             "absolute, in their own unit).", "",
+             "| case | cycle | output | n | mean | ± 95 % | sd | cv | round-off twins |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         label, unit, scale = labels.get(r["output"], (r["output"], "", 1.0))
         cv = abs(r["sd"] / r["mean"]) if r["n"] > 1 and r["mean"] else float("nan")
+        twin = noise.get(TWIN_KEYS.get(r["output"], ""))
+        twin_text = "-" if twin is None else (f"{twin:.3f}" if r["output"] in ("dyy[-]", "dxx[-]") else f"{twin:.1%}")
         lines.append(f"| {r['case']} | {r['cycle'] or 'end'} | {label} [{unit}] | {r['n']} | {r['mean'] / scale:.4g} | "
-                     f"{r['ci95'] / scale:.3g} | {r['sd'] / scale:.3g} | {cv:.1%} |")
+                     f"{r['ci95'] / scale:.3g} | {r['sd'] / scale:.3g} | {cv:.1%} | {twin_text} |")
     return lines
 
 
