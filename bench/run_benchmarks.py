@@ -58,7 +58,7 @@ def main(argv=None) -> int:
         p.error(f"--only {' '.join(unknown)}: no such benchmark (the benchmarks: {', '.join(names)})")
     check_build(p, a.build)
     if a.baseline is not None:
-        check_build(p, a.baseline, "--baseline")
+        check_build(p, a.baseline, flag="--baseline")
     if a.only:
         names = [n for n in names if n in a.only]
     out_root = ROOT / "runs" / "bench"

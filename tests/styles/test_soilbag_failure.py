@@ -17,7 +17,6 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,9 +25,8 @@ from soilbag.analysis.failure import FailureRun, matsuoka_limit
 from soilbag.io.readers import read_table
 from soilbag.io.runner import ROOT, engine_available, run_deck
 from soilbag.model import formulas as f
+from reduced_bag import prepare
 
-GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
-PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150}
 T_F = 1000.0
 
 
@@ -41,13 +39,9 @@ def failure_run(request, tmp_path_factory):
         pytest.skip(f"{engine} driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev "
                     "libfmt-dev)")
     folder = tmp_path_factory.mktemp(f"failure_{engine}_np{ranks}")
-    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
-                   check=True, capture_output=True)
-    lib = ROOT / "decks/lib"
-    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600, engine=engine,
-             variables={"libdir": lib, "out": folder, **PREP})
+    prepare(folder, ranks, engine)
     res = run_deck(ROOT / "decks/soilbag_failure/in.soilbag_failure", folder, np=ranks, timeout=900, engine=engine,
-                   variables={"libdir": lib, "out": folder, "T_f": T_F, "erate": 0.5})
+                   variables={"libdir": ROOT / "decks/lib", "out": folder, "T_f": T_F, "erate": 0.5})
     return folder, res
 
 

@@ -14,8 +14,6 @@ decks and checks run in each engine that was built (LAMMPS is optional).
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,19 +26,10 @@ from soilbag.io.runner import ROOT, engine_available, run_deck
 from soilbag.presentation import figures
 from soilbag.presentation.post import engine_name
 from soilbag.presentation.report import write_report
+from reduced_bag import prepare
 
-GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
-PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150}
 TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.05, "every": 1000,
         "r_dom": 0.012, "x_side": 0.05}
-
-
-def prepare(folder: Path, ranks: int, engine: str = "liggghts") -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(folder / "bag.data"), *GEN],
-                   check=True, capture_output=True)
-    run_deck(ROOT / "decks/sample_prep/in.sample_prep", folder, np=ranks, timeout=600, engine=engine,
-             variables={"libdir": ROOT / "decks/lib", "out": folder, **PREP})
 
 
 # LAMMPS at 1 rank: its rank independence is the closed-form tests' (1 and 2 ranks); a run at 2

@@ -245,7 +245,6 @@ def figures(out: Path, todo: list[Case], table: list[dict]) -> dict[str, Path]:
     figs = {}
     # stress-strain, first seed, the paper's fabric: one panel per aspect ratio
     first = min(c.seed for c in todo)
-    aspects = sorted({c.aspect for c in todo})
     titles = {"soft": "the paper's fabric (J = 2.5 kN/m)", "confined": "the paper's fabric, confined",
               "stiff": "a stiff fabric"}
     panels = []
