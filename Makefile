@@ -89,7 +89,7 @@ failure: build
 # 95 % interval of every report output; runs/ensemble/results.md (resumable; about 30 minutes
 # on 2 cores; ENSEMBLE_ARGS="--seeds 1 2 3 -- --cycles 1" for a shorter one)
 ensemble: build
-	@"$(py)" -m soilbag ensemble --build $(BUILD) --out runs/ensemble $(ENSEMBLE_ARGS)
+	@"$(py)" -m soilbag ensemble --build $(BUILD) --out runs/ensemble --publish $(ENSEMBLE_ARGS)
 
 clean:
 	rm -rf $(BUILD) runs

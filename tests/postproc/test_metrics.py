@@ -37,3 +37,26 @@ def test_linear_loading_and_unloading_with_plastic_strain():
     triangle = 0.5 * 58e3 * (0.058 - 0.058 / 3)
     assert m.work == pytest.approx(triangle + 2e3 * m.plastic_strain, rel=1e-9)
     assert "| 1 |" in table([m], volume=0.04)
+
+
+def test_the_peak_of_a_cycle_with_a_hold_is_the_end_of_the_hold():
+    # load to 60 kPa (phase 2), hold there while the strain creeps 0.050 -> 0.060 and the
+    # measured stress jitters around the target (phase 3; its largest value early in the hold),
+    # unload (phase 4): the peak is the hold's last row, not the row of the largest stress
+    s_load = np.linspace(2e3, 60e3, 51)
+    e_load = 0.050 * (s_load - 2e3) / 58e3
+    e_hold = np.linspace(0.050, 0.060, 21)[1:]
+    s_hold = 60e3 + np.where(np.arange(20) == 3, 400.0, -50.0 * np.cos(np.arange(20)))
+    s_unl = np.linspace(60e3, 2e3, 51)[1:]
+    e_unl = 0.060 - (60e3 - s_unl) / 3e6
+    eps = np.r_[0.0, e_load, e_hold, e_unl]
+    sigma = np.r_[2e3, s_load, s_hold, s_unl]
+    phase = np.r_[1, np.full(51, 2), np.full(20, 3), np.full(50, 4)]
+    cycle = np.r_[0, np.ones(len(eps) - 1, int)]
+    (held,) = per_cycle(eps, sigma, cycle, phase)
+    assert held.strain_peak == pytest.approx(0.060)
+    assert held.stress_peak == pytest.approx(s_hold[-1])
+    # without the phases (or without a hold) the row of the largest stress, as before
+    (plain,) = per_cycle(eps, sigma, cycle)
+    assert plain.strain_peak == pytest.approx(e_hold[3])
+    assert plain.stress_peak == pytest.approx(60.4e3)

@@ -19,7 +19,7 @@ from ..io.scene import Scene, SceneError
 from ..io.scene import load as load_scene
 from ..model import formulas as f
 from ..model.geometry import Stadium
-from .metrics import CycleMetrics, per_cycle
+from .metrics import CycleMetrics, peak_row, per_cycle
 
 LOADING, HOLD_PEAK, UNLOADING = 2, 3, 4
 
@@ -231,12 +231,13 @@ class Run:
         return m if cycle is None else m & (self.cycle == cycle)
 
     def peaks(self) -> list[int]:
-        """Row index of the largest plate stress in each cycle."""
+        """Row index of each cycle's peak: the end of the hold at the peak when the
+        cycle has one, else the row of the largest plate stress (metrics.peak_row)."""
         out = []
         for c in sorted(set(self.cycle[self.cycle > 0])):
             idx = np.nonzero((self.cycle == c) & np.isin(self.phase, (LOADING, HOLD_PEAK, UNLOADING)))[0]
             if len(idx):
-                out.append(int(idx[np.argmax(self.stress[idx])]))
+                out.append(int(idx[peak_row(self.stress, self.phase, idx)]))
         return out
 
     def domain_stress(self, which: str = "mean") -> tuple[np.ndarray, np.ndarray]:
@@ -418,7 +419,7 @@ def strength_at_peaks(run: Run, phi_deg: float, c_s: float) -> list[StrengthPred
 # --- loops (Figs. 9, 12) ------------------------------------------------------------------
 
 def cycles(run: Run) -> list[CycleMetrics]:
-    return per_cycle(run.strain, run.stress, run.cycle)
+    return per_cycle(run.strain, run.stress, run.cycle, run.phase)
 
 
 # --- snapshots (Figs. 5, 6) -------------------------------------------------------------

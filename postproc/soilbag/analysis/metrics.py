@@ -37,7 +37,25 @@ def loop_work(eps: np.ndarray, sigma: np.ndarray) -> float:
     return float(np.sum(0.5 * (sigma[1:] + sigma[:-1]) * np.diff(eps)))
 
 
-def per_cycle(eps, sigma, cycle) -> list[CycleMetrics]:
+HOLD_PEAK = 3     # fix wall/servo's phase code of the hold at the peak (f_ID[8])
+
+
+def peak_row(sigma, phase, idx) -> int:
+    """Position within the rows `idx` of a cycle's peak: the last row of the hold at
+    the peak when the cycle has one (the state the hold settled to: with equilibrium
+    control the sample's equilibrium at the peak load, with a fixed hold its state
+    after it; the strain creeps during the hold while the stress stays at its
+    target), else the row of the largest stress."""
+    if phase is not None:
+        held = np.nonzero(np.asarray(phase)[idx] == HOLD_PEAK)[0]
+        if len(held):
+            return int(held[-1])
+    return int(np.argmax(np.asarray(sigma)[idx]))
+
+
+def per_cycle(eps, sigma, cycle, phase=None) -> list[CycleMetrics]:
+    """Metrics of every cycle > 0; with `phase` (fix wall/servo's phase codes) the peak
+    of a cycle with a hold at the peak is the hold's end (peak_row)."""
     eps, sigma, cycle = np.asarray(eps, float), np.asarray(sigma, float), np.asarray(cycle)
     out = []
     for c in np.unique(cycle[cycle > 0]).astype(int):
@@ -48,7 +66,7 @@ def per_cycle(eps, sigma, cycle) -> list[CycleMetrics]:
         if idx[0] > 0:
             idx = np.r_[idx[0] - 1, idx]
         e, s = eps[idx], sigma[idx]
-        k = int(np.argmax(s))
+        k = peak_row(sigma, phase, idx)
         de_load = e[k] - e[0]
         de_unload = e[k] - e[-1]
         out.append(CycleMetrics(

@@ -80,6 +80,15 @@ def interval(values) -> Interval:
     return Interval(n, float(v.mean()), sd, t975(n - 1) * sd / math.sqrt(n))
 
 
+def prediction_halfwidth(iv: Interval) -> float:
+    """Half-width of the 95 % prediction interval of ONE more run drawn from the
+    ensemble's population: t(n-1) sd sqrt(1 + 1/n) (wider than the interval of the
+    mean: a single run scatters by sd, not by sd / sqrt(n)); nan for n < 2."""
+    if iv.n < 2 or not np.isfinite(iv.sd):
+        return float("nan")
+    return t975(iv.n - 1) * iv.sd * math.sqrt(1.0 + 1.0 / iv.n)
+
+
 def stats(values) -> dict:
     """interval(values) as a dict (n, mean, sd, ci95) for JSON tables."""
     return interval(values).as_dict()
@@ -99,3 +108,15 @@ def verdict(iv: Interval, threshold: float = 0.0, claim: str = "above") -> str:
     if claim == "below":
         above, below = below, above
     return REPRODUCED if above else NOT_REPRODUCED if below else NOT_DECIDED
+
+
+def combined_verdict(verdicts) -> str:
+    """One verdict from the verdicts of the criteria a claim needs all of: reproduced
+    when every criterion is, not reproduced when any is not, else not decided
+    (also for no criteria)."""
+    verdicts = list(verdicts)
+    if verdicts and all(v == REPRODUCED for v in verdicts):
+        return REPRODUCED
+    if any(v == NOT_REPRODUCED for v in verdicts):
+        return NOT_REPRODUCED
+    return NOT_DECIDED

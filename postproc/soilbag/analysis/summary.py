@@ -104,3 +104,58 @@ def summary(scene, runs: dict[str, an.Run], prep: PrepSummary | None, extra: dic
             "preparation": prep_summary(prep) if prep is not None else None,
             "runs": {label: run_summary(r) for label, r in runs.items()},
             **(extra or {})}
+
+
+# --- what an ensemble of main jobs aggregates (soilbag.studies.ensemble) and what a run must share
+# with it to be set beside it (soilbag.presentation.report.ensemble_section)
+
+# per-cycle outputs of a summary's runs: (block, key, label, unit, scale)
+ENSEMBLE_OUTPUTS = [("cycles", "strain_peak[-]", "peak strain", "-", 1.0),
+                    ("cycles", "strain_residual[-]", "residual strain", "-", 1.0),
+                    ("cycles", "stress_peak[Pa]", "peak plate stress", "kPa", 1e3),
+                    ("cycles", "loop_work[J/m^3]", "work per cycle (loop area)", "kJ/m^3", 1e3),
+                    ("tension_at_peaks", "T_dem[N/m]", "bag tension at the peak", "N/m", 1.0),
+                    ("eq4_at_peaks", "dyy[-]", "Eq. 4 difference, yy", "-", 1.0),
+                    ("eq4_at_peaks", "dxx[-]", "Eq. 4 difference, xx", "-", 1.0)]
+
+# the load program and the numerical knobs of a case, and the scene without its seed
+COMPARED_VARIABLES = ("cycles", "preload", "fmin", "fmax", "rate", "smooth", "hold_peak", "hold_trough", "eq_ratio",
+                      "eq_rate", "eq_every", "eq_max", "eq_stages", "alpha", "servo_alpha", "dt", "dt_fraction",
+                      "mu_bw", "kt_bw", "segments")
+COMPARED_SCENE = ("B[m]", "H[m]", "n_bag[-]", "n_bonds[-]", "nbags[-]", "soil_count[-]", "soil_d_min[m]",
+                  "soil_d_max[m]", "porosity_target[-]", "materials")
+
+
+def comparable_settings(scene: dict | None, variables_by_case: dict[str, dict]) -> dict:
+    """What a main job ran, as far as an ensemble's samples must share it: the scene's
+    geometry and materials (not its seed) and each case's load program and numerical
+    variables (as strings, as the run records keep them)."""
+    return {"scene": {k: (scene or {}).get(k) for k in COMPARED_SCENE},
+            "cases": {case: {k: (None if v.get(k) is None else str(v.get(k))) for k in COMPARED_VARIABLES}
+                      for case, v in variables_by_case.items()}}
+
+
+def settings_differences(a: dict, b: dict) -> list[str]:
+    """What differs between two comparable_settings (a this run, b the ensemble), as
+    'name: a vs b' lines; cases of b that a lacks are not differences."""
+    out = []
+    for k in COMPARED_SCENE:
+        x, y = a["scene"].get(k), b["scene"].get(k)
+        same = (x == y) or (isinstance(x, (int, float)) and isinstance(y, (int, float)) and
+                            math.isclose(float(x), float(y), rel_tol=1e-9))
+        if not same:
+            out.append(f"scene {k}: {x} vs {y}")
+    for case, va in a["cases"].items():
+        vb = b["cases"].get(case)
+        if vb is None:
+            out.append(f"case {case}: not in the ensemble")
+            continue
+        for k in COMPARED_VARIABLES:
+            x, y = va.get(k), vb.get(k)
+            try:
+                same = x == y or (x is not None and y is not None and math.isclose(float(x), float(y), rel_tol=1e-9))
+            except ValueError:
+                same = False
+            if not same:
+                out.append(f"{case} {k}: {x} vs {y}")
+    return out

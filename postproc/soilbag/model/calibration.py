@@ -13,6 +13,8 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 PACKAGE_STRENGTH = DATA / "soil_strength.json"
 STRENGTH_FILE = PACKAGE_STRENGTH
 ACCURACY_FILE = DATA / "accuracy.json"
+ENSEMBLE_FILE = DATA / "ensemble.json"          # make ensemble (soilbag.studies.ensemble --publish)
+QUASISTATIC_FILE = DATA / "quasistatic.json"    # make study, its quasi-static part (soilbag.studies.quasistatic)
 
 
 @dataclass

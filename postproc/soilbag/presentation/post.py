@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from ..analysis import cyclic as an
+from ..analysis import findings as fd
 from ..analysis.prep import PrepSummary, summarize
 from ..analysis.summary import summary, to_json
 from ..io.readers import ReaderError
@@ -115,7 +116,7 @@ def post_main(folder: Path, strength: dict | None = None, with_figures: bool = T
                           prep_info={"seed": main["prep"]["seed"], "rejected": main["prep"].get("rejected", [])},
                           title="Soilbag under cyclic compression: DEM against the paper's formulas", made_by=made_by)
     summ = folder / "summary.json"
-    summ.write_text(to_json(summary(scene, runs, prep, {"main": main})))
+    summ.write_text(to_json(summary(scene, runs, prep, {"main": main, "findings": fd.criteria(runs, strength)})))
     return {"report": report, "summary": summ, **figs}
 
 
@@ -133,7 +134,7 @@ def post_cyclic(folder: Path, strength: dict | None = None, with_figures: bool =
     report = write_report(folder / "report.md", runs, figs, strength, prep=prep,
                           title=f"Cyclic test `{folder.name}`: DEM against the paper's formulas", made_by=made_by)
     summ = folder / "summary.json"
-    summ.write_text(to_json(summary(run.scene, runs, prep)))
+    summ.write_text(to_json(summary(run.scene, runs, prep, {"findings": fd.criteria(runs, strength)})))
     return {"report": report, "summary": summ, **figs}
 
 

@@ -11,9 +11,13 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import cyclic as an
-from ..analysis.summary import PHASE_NAMES
+from ..analysis import findings as fd
+from ..analysis.findings import friction_run
+from ..analysis.statistics import Interval, prediction_halfwidth
+from ..analysis.summary import (ENSEMBLE_OUTPUTS, PHASE_NAMES, comparable_settings, run_summary, scene_summary,
+                                settings_differences)
 from ..analysis.metrics import table as cycle_table
-from ..model.calibration import ACCURACY_FILE, provenance_text
+from ..model.calibration import ACCURACY_FILE, ENSEMBLE_FILE, provenance_text
 
 
 def _verdict(ok: bool | None) -> str:
@@ -22,14 +26,6 @@ def _verdict(ok: bool | None) -> str:
 
 def _pct(x: float) -> str:
     return f"{100 * x:+.1f} %"
-
-
-def friction_run(runs: dict[str, an.Run]) -> tuple[str, an.Run] | None:
-    """The first run after the primary one with plate-bag friction (its recorded mu_bw > 0)."""
-    for label, r in list(runs.items())[1:]:
-        if float(r.variables.get("mu_bw", 0) or 0) > 0:
-            return label, r
-    return None
 
 
 def _mu_bw(run: an.Run) -> str:
@@ -47,7 +43,7 @@ def findings(runs: dict[str, an.Run], strength: dict | None, strength_note: str 
 
     # Fig. 7: T nonlinear in eps
     nl = an.tension_nonlinearity(run)
-    ok = nl.slope_ratio > 1.3
+    ok = nl.slope_ratio > fd.SLOPE_RATIO
     out.append(f"1. *T grows almost linearly with eps at small strain and clearly nonlinearly at large strain "
                f"(Fig. 7).* {_verdict(ok)}: on the first loading the slope dT/deps is {nl.slope_small:.0f} N/m "
                f"below eps = {nl.eps_split:.3f} and {nl.slope_large:.0f} N/m in the last 40 % of the strain range "
@@ -75,8 +71,8 @@ def findings(runs: dict[str, an.Run], strength: dict | None, strength_note: str 
     # Fig. 8: Eq. 4 against measured stresses
     sc = an.stresses_at_peaks(run)
     pattern = all(s.dyy < 0 for s in sc) and all(s.dxx > 0 for s in sc)
-    close = all(abs(s.dyy) < 0.10 for s in sc)
-    first_close = bool(sc) and abs(sc[0].dyy) < 0.10
+    close = all(abs(s.dyy) < fd.EQ4_CLOSE for s in sc)
+    first_close = bool(sc) and abs(sc[0].dyy) < fd.EQ4_CLOSE
     rows = "; ".join(f"cycle {s.cycle} ({s.sigma_plate / 1e3:.1f} kPa): syy {s.syy_meas / 1e3:.1f} vs "
                      f"{s.syy_calc / 1e3:.1f} kPa ({_pct(s.dyy)}), sxx {s.sxx_meas / 1e3:.1f} vs "
                      f"{s.sxx_calc / 1e3:.1f} kPa ({_pct(s.dxx)})" for s in sc)
@@ -97,7 +93,7 @@ def findings(runs: dict[str, an.Run], strength: dict | None, strength_note: str 
         o2, o3 = an.strong_chain_orientation(c2), an.strong_chain_orientation(c3)
         dl = an.domain_loading(run)
         td = an.tension_distribution(b2)
-        chains_ok = o2["strong_vertical"] > 0.5 and o2["weighted_anisotropy"] > o3["weighted_anisotropy"]
+        chains_ok = o2["strong_vertical"] > fd.STRONG_VERTICAL and o2["weighted_anisotropy"] > o3["weighted_anisotropy"]
         centre_ok = all(pm > ps for _, pm, ps in dl)
         v4 = True if (chains_ok and centre_ok) else (None if (chains_ok or centre_ok) else False)
         s2, s3 = run.snapshots[2]["sigma"] / 1e3, run.snapshots[3]["sigma"] / 1e3
@@ -119,7 +115,7 @@ def findings(runs: dict[str, an.Run], strength: dict | None, strength_note: str 
     if len(cm) >= 2:
         first = cm[0].plastic_strain
         later = [m.plastic_strain for m in cm[1:]]
-        ok = first > 0.02 and all(abs(x) < 0.25 * first for x in later)
+        ok = first > fd.PLASTIC_FIRST and all(abs(x) < fd.LATER_OVER_FIRST * first for x in later)
         out.append(f"6. *Strongly nonlinear loading and unloading, a closed hysteresis loop per cycle, large "
                    f"plastic strain after the first loading (Fig. 9).* {_verdict(ok)}: residual strain left by "
                    f"cycle 1: {first:.4f}; by the later cycles: " + ", ".join(f"{x:.4f}" for x in later) +
@@ -217,6 +213,73 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) ->
               "the trough), and the Eq. 4 differences scatter by tens of points between twin runs: read them as "
               "such. The study ran its own sample of the same generator (prepared at 1 rank), so these are the "
               "errors of the settings, not of this run's numbers.", ""]
+    return lines
+
+
+def ensemble_section(runs: dict[str, an.Run], strength: dict | None, path: Path = ENSEMBLE_FILE) -> list[str]:
+    """This run beside the ensemble (make ensemble: postproc/soilbag/data/ensemble.json)
+    when it ran the ensemble's scene and settings: each per-cycle output against
+    the ensemble's mean, the 95 % interval of that mean and the 95 % prediction
+    interval of one run (a single run scatters by the ensemble's sd, so it is judged
+    against the latter and flagged when outside); each finding's verdict over the
+    ensemble beside this run's own value of its criteria."""
+    lines = ["## This run beside the ensemble", ""]
+    if not path.exists():
+        return lines + ["Not known: no ensemble (postproc/soilbag/data/ensemble.json, made by `make ensemble`).", ""]
+    ens = json.loads(path.read_text())
+    run = next(iter(runs.values()))
+    mine = comparable_settings(scene_summary(run.scene) if run.scene is not None else None,
+                               {label: r.variables for label, r in runs.items()})
+    differ = settings_differences(mine, ens.get("settings", {"scene": {}, "cases": {}}))
+    prov = ens.get("provenance", {})
+    what = (f"the ensemble of {prov.get('seeds', '?')} independently generated and prepared samples "
+            f"(`{prov.get('command', 'make ensemble')}`, {prov.get('date', '?')}; docs/ensemble.md)")
+    if differ:
+        return lines + [f"This run's scene or settings differ from {what}, so it is not set beside it: "
+                        + "; ".join(differ[:8]) + ("; ..." if len(differ) > 8 else "") + ".", ""]
+    summ = {label: run_summary(r) for label, r in runs.items()}
+    labels = {key: (label, unit, scale) for _, key, label, unit, scale in ENSEMBLE_OUTPUTS}
+    lines += [f"This run has the scene and settings of {what}. Each output of this run beside the ensemble's mean, "
+              "the 95 % interval of that mean, and the 95 % prediction interval of one run drawn like the samples "
+              "(mean ± t sd sqrt(1 + 1/n)): a single run is judged against the latter; **outside** marks a value "
+              "beyond it.", "",
+              "| case | cycle | output | this run | ensemble mean ± 95 % | one run's 95 % range | n | |",
+              "|---|---|---|---|---|---|---|---|"]
+    outside = []
+    for row in ens.get("rows", []):
+        if row["case"] not in summ or row["output"] not in labels or not row.get("n"):
+            continue
+        block = next(b for b, k, *_ in ENSEMBLE_OUTPUTS if k == row["output"])
+        value = next((x.get(row["output"]) for x in summ[row["case"]].get(block, [])
+                      if int(x["cycle[-]"]) == int(row["cycle"])), None)
+        if value is None:
+            continue
+        label, unit, scale = labels[row["output"]]
+        iv = Interval(row["n"], row["mean"], row["sd"], row["ci95"])
+        half = prediction_halfwidth(iv)
+        out = math.isfinite(half) and abs(value - iv.mean) > half
+        if out:
+            outside.append(f"{row['case']} cycle {row['cycle']} {label}")
+        lines.append(f"| {row['case']} | {row['cycle']} | {label} [{unit}] | {value / scale:.4g} | "
+                     f"{iv.mean / scale:.4g} ± {iv.ci95 / scale:.3g} | {(iv.mean - half) / scale:.4g} to "
+                     f"{(iv.mean + half) / scale:.4g} | {iv.n} | {'**outside**' if out else ''} |")
+    lines += ["", ("This run falls outside the range of one run for: " + "; ".join(outside) + ". Read those numbers "
+                   "as an unusual draw (or a difference this run's sample has), not as the material's response.")
+              if outside else "Every output of this run lies within the range of one run of the ensemble.", ""]
+    judged = ens.get("findings", [])
+    if judged:
+        values = fd.criteria(runs, strength)
+        lines += ["The paper's findings over the ensemble (each decided by the 95 % interval of its criteria's means; "
+                  "reproduced when all its criteria are), with this run's own values:", "",
+                  "| finding | over the ensemble | criterion | claim | ensemble mean ± 95 % | this run |",
+                  "|---|---|---|---|---|---|"]
+        for f in judged:
+            for k, c in enumerate(f["criteria"]):
+                head = f"| {f['finding']} | **{f['verdict']}** |" if k == 0 else "| | |"
+                x = values.get(c["key"])
+                lines.append(f"{head} {c['meaning']} | {c['claim']} {c['threshold']:g} | "
+                             f"{c['mean']:.4g} ± {c['ci95']:.3g} | {'—' if x is None else f'{x:.4g}'} |")
+        lines.append("")
     return lines
 
 
@@ -420,6 +483,7 @@ def write_report(path: Path, runs: dict[str, an.Run], figs: dict[str, Path], str
             lines.append(f"| {s.cycle} | {s.strain:.4f} | {s.c_T / 1e3:.2f} | {s.c_T_dem / 1e3:.2f} "
                          f"| {s.sigma1f / 1e3:.1f} | {s.sigma_applied / 1e3:.1f} |")
     lines += [""] + accuracy_section(v, scene=scene)
+    lines += ensemble_section(runs, strength)
     lines += ["", "## The paper's findings, tested", ""]
     leaked = [label for label, r in runs.items() if r.leaks is not None and r.leaks.any]
     if leaked:

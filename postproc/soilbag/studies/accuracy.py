@@ -48,6 +48,8 @@ HOLD = 0.5          # s, the hold at the troughs of the hold group
 # deck's default interval at its default step); `every` must divide 10000
 OUTPUT_INTERVAL = 4e-3
 EVERY_CHOICES = (1000, 1250, 2000, 2500, 5000, 10000)
+# the equilibrium control of decks/soilbag_cyclic (soilbag.studies.quasistatic varies them)
+EQ_KEYS = ("eq_ratio", "eq_rate", "eq_stages", "eq_max", "eq_every")
 
 
 def every_for(dt: float) -> int:
@@ -143,8 +145,9 @@ class Spec:
         out = {"dt": repr(dt), "rate": s["rate"], "alpha": s["alpha"], "servo_alpha": s["servo_alpha"],
                "every": every_for(s["dt"]), "cycles": 3, "energy": 1, "snapshots": 0,
                "max_blocks": 20000}
-        if s.get("hold_trough"):
-            out["hold_trough"] = s["hold_trough"]
+        for key in ("hold_trough",) + EQ_KEYS:
+            if s.get(key):
+                out[key] = s[key]
         return out
 
 
@@ -312,9 +315,11 @@ def run_all(specs: list[Spec], samples: dict, build: Path, jobs: int, log) -> No
 
 
 def cost_estimate(spec: Spec) -> float:
-    """Steps of a spec's load program (3 cycles of 2 ramps of (F_max - F_min)/rate), for ordering."""
+    """Steps of a spec's load program (3 cycles of 2 ramps of (F_max - F_min)/rate, and
+    with equilibrium control about 0.2 s per hold: 2 stages holds per cycle), for ordering."""
     s = spec.settings
-    return (6 * (24000 - 800) / s["rate"] + 0.2) / s["dt"] * spec.np
+    holds = 6 * s.get("eq_stages", 1) * 0.2 if s.get("eq_ratio") or s.get("eq_rate") else 0.0
+    return (6 * (24000 - 800) / s["rate"] + 0.2 + holds) / s["dt"] * spec.np
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -327,13 +332,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="two short runs only (checks the machinery)")
     p.add_argument("--no-resolution", action="store_true", help="skip the particle-count runs")
     p.add_argument("--only", nargs="*", default=None, help="run only these spec names")
+    p.add_argument("--part", choices=["accuracy", "quasistatic", "both"], default="accuracy",
+                   help="accuracy: the sweep of time step, rate, damping and servo gain (docs/accuracy.md); "
+                        "quasistatic: the equilibrium-controlled loading (docs/quasistatic.md); both")
     a = p.parse_args(argv)
+    from . import quasistatic
+    parts = ["accuracy", "quasistatic"] if a.part == "both" else [a.part]
     if a.what in ("run", "all"):
         check_build(p, a.build)
+    if a.quick and "quasistatic" in parts:
+        p.error("--quick checks the accuracy part's machinery only; it cannot be given with --part quasistatic")
     if a.only:
         # the names do not depend on the samples' time steps: the plan of any dt has them all
-        known = [s.name for s in plan(1e-6, a.quick)]
-        if not (a.quick or a.no_resolution):
+        known = [s.name for s in plan(1e-6, a.quick)] if "accuracy" in parts else []
+        if "quasistatic" in parts:
+            known += [s.name for s in quasistatic.plan(1e-6)]
+        if "accuracy" in parts and not (a.quick or a.no_resolution):
             known += [f"res_count{n}_seed{k}" for n, k in RESOLUTION if (n, k) != (479, 1)]
         unknown = [n for n in a.only if n not in known]
         if unknown:
@@ -351,18 +365,30 @@ def main(argv: list[str] | None = None) -> int:
     if a.what in ("run", "all"):
         signal.signal(signal.SIGTERM, stop_running)
         signal.signal(signal.SIGINT, stop_running)
-        samples = prepare_samples(build, not (a.quick or a.no_resolution), log)
-        specs = plan(samples["count479_seed1"]["dt_crit"], a.quick)
-        if not (a.quick or a.no_resolution):
-            specs += resolution_plan(samples)
-        (OUT / "plan.json").write_text(json.dumps([asdict(s) for s in specs], indent=1))
+        resolution = "accuracy" in parts and not (a.quick or a.no_resolution)
+        samples = prepare_samples(build, resolution, log)
+        dt_crit = samples["count479_seed1"]["dt_crit"]
+        specs = []
+        if "accuracy" in parts:
+            specs = plan(dt_crit, a.quick)
+            if resolution:
+                specs += resolution_plan(samples)
+            (OUT / "plan.json").write_text(json.dumps([asdict(s) for s in specs], indent=1))
+        if "quasistatic" in parts:
+            qs_specs = quasistatic.plan(dt_crit)
+            (OUT / quasistatic.PLAN).write_text(json.dumps([asdict(s) for s in qs_specs], indent=1))
+            specs += qs_specs
         if a.only:
             specs = [s for s in specs if s.name in a.only]
         run_all(specs, samples, build, a.jobs, log)
     if a.what in ("report", "all"):
-        from .accuracy_report import write
-        for path in write(OUT, build):
-            log(f"wrote {path}")
+        if "accuracy" in parts:
+            from .accuracy_report import write
+            for path in write(OUT, build):
+                log(f"wrote {path}")
+        if "quasistatic" in parts:
+            for path in quasistatic.write(OUT, build):
+                log(f"wrote {path}")
     return 0
 
 

@@ -139,8 +139,10 @@ def indicators(run: an.Run, energy: tuple | None, d_mean: float, rho: float) -> 
     return out
 
 
-def load_runs(out: Path) -> tuple[list[StudyRun], dict]:
-    plan = json.loads((out / "plan.json").read_text())
+def load_runs(out: Path, plan_name: str = "plan.json") -> tuple[list[StudyRun], dict]:
+    """The runs of a plan (plan.json: the accuracy part; the quasi-static part has its own)
+    that have a run record, with their outputs, indicators and energy balance."""
+    plan = json.loads((out / plan_name).read_text())
     samples = json.loads((out / "samples.json").read_text())
     sample = samples["count479_seed1"]
     mat_rho = 2650.0

@@ -26,17 +26,10 @@ import sys
 import time
 from pathlib import Path
 
-from ..analysis.statistics import interval
-
-# per-cycle outputs of the main job's summary.json: (block, key, label, unit, scale)
-OUTPUTS = [("cycles", "strain_peak[-]", "peak strain", "-", 1.0),
-           ("cycles", "strain_residual[-]", "residual strain", "-", 1.0),
-           ("cycles", "stress_peak[Pa]", "peak plate stress", "kPa", 1e3),
-           ("cycles", "loop_work[J/m^3]", "work per cycle (loop area)", "kJ/m^3", 1e3),
-           ("tension_at_peaks", "T_dem[N/m]", "bag tension at the peak", "N/m", 1.0),
-           ("eq4_at_peaks", "dyy[-]", "Eq. 4 difference, yy", "-", 1.0),
-           ("eq4_at_peaks", "dxx[-]", "Eq. 4 difference, xx", "-", 1.0)]
-
+from ..analysis import findings as fd
+from ..analysis.summary import ENSEMBLE_OUTPUTS as OUTPUTS
+from ..analysis.summary import comparable_settings
+from ..analysis.statistics import Interval, combined_verdict, interval, verdict
 
 def seed_values(summary: dict) -> dict:
     """{(case, cycle, key): value} of one seed's summary.json, and the leaks."""
@@ -46,6 +39,28 @@ def seed_values(summary: dict) -> dict:
             for row in run.get(block, []):
                 out[(case, int(row["cycle[-]"]), key)] = row.get(key)
         out[(case, 0, "outside_end[-]")] = run.get("leaks", {}).get("outside_end[-]")
+    for key, value in (summary.get("findings") or {}).items():
+        out[(FINDINGS_CASE, 0, key)] = value
+    return out
+
+
+FINDINGS_CASE = "findings"     # the rows of the findings' criteria (soilbag.analysis.findings)
+
+
+def judge(rows: list[dict]) -> list[dict]:
+    """The paper's findings over the ensemble: each criterion's verdict from the 95 %
+    interval of its mean, each finding's from its criteria (all must hold)."""
+    by_key = {r["output"]: r for r in rows if r["case"] == FINDINGS_CASE}
+    out = []
+    for number, text in fd.FINDINGS.items():
+        crits = []
+        for c in (c for c in fd.CRITERIA if c.finding == number):
+            r = by_key.get(c.key)
+            iv = Interval(r["n"], r["mean"], r["sd"], r["ci95"]) if r else Interval(0, *(3 * [float("nan")]))
+            crits.append({"key": c.key, "meaning": c.meaning, "claim": c.claim, "threshold": c.threshold,
+                          **iv.as_dict(), "verdict": verdict(iv, c.threshold, c.claim)})
+        out.append({"finding": number, "text": text, "criteria": crits,
+                    "verdict": combined_verdict(x["verdict"] for x in crits)})
     return out
 
 
@@ -87,12 +102,29 @@ def markdown(rows: list[dict], provenance: dict) -> list[str]:
              "| case | cycle | output | n | mean | ± 95 % | sd | cv | round-off twins |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        if r["case"] == FINDINGS_CASE:
+            continue
         label, unit, scale = labels.get(r["output"], (r["output"], "", 1.0))
         cv = abs(r["sd"] / r["mean"]) if r["n"] > 1 and r["mean"] else float("nan")
         twin = noise.get(TWIN_KEYS.get(r["output"], ""))
         twin_text = "-" if twin is None else (f"{twin:.3f}" if r["output"] in ("dyy[-]", "dxx[-]") else f"{twin:.1%}")
         lines.append(f"| {r['case']} | {r['cycle'] or 'end'} | {label} [{unit}] | {r['n']} | {r['mean'] / scale:.4g} | "
                      f"{r['ci95'] / scale:.3g} | {r['sd'] / scale:.3g} | {cv:.1%} | {twin_text} |")
+    judged = judge(rows)
+    if any(c["n"] for f in judged for c in f["criteria"]):
+        lines += ["", "## The paper's findings over the samples", "",
+                  "Each finding is decided by one or more criteria (soilbag.analysis.findings): a quantity of each "
+                  "sample's run and a claim about it. A criterion is *reproduced* when the whole 95 % interval of its "
+                  "mean lies on the claimed side of its threshold, *not reproduced* when it lies wholly on the other "
+                  "side, *not decided* when it contains the threshold (this many samples cannot tell); a finding is "
+                  "reproduced when all its criteria are, not reproduced when one is not.", "",
+                  "| finding | verdict | criterion | claim | n | mean ± 95 % | sd | criterion's verdict |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for f in judged:
+            for k, c in enumerate(f["criteria"]):
+                head = f"| {f['finding']}. {f['text']} | **{f['verdict']}** |" if k == 0 else "| | |"
+                lines.append(f"{head} {c['meaning']} (`{c['key']}`) | {c['claim']} {c['threshold']:g} | {c['n']} | "
+                             f"{c['mean']:.4g} ± {c['ci95']:.3g} | {c['sd']:.3g} | {c['verdict']} |")
     return lines
 
 
@@ -127,10 +159,19 @@ def run_ensemble(out: Path, a, argv: list[str]) -> int:
                   "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
                   "seeds": len(a.seeds), "wall_s": state.data.get("seeds", {}),
                   "run_time_s": round(time.monotonic() - start, 1)}
-    (out / "results.json").write_text(json.dumps({"provenance": provenance, "options": options,
-                                                   "rows": [{**r, "values": {str(k): v for k, v in r["values"].items()}}
-                                                            for r in rows]}, indent=1) + "\n")
+    first = json.loads((out / f"seed_{a.seeds[0]}" / "summary.json").read_text())
+    text = json.dumps({"provenance": provenance, "options": options,
+                       "settings": comparable_settings(first.get("scene"), {c: r.get("variables", {})
+                                                                            for c, r in first["runs"].items()}),
+                       "rows": [{**r, "values": {str(k): v for k, v in r["values"].items()}} for r in rows],
+                       "findings": judge(rows)}, indent=1) + "\n"
+    (out / "results.json").write_text(text)
     (out / "results.md").write_text("\n".join(markdown(rows, provenance)) + "\n")
+    if a.publish:
+        from ..model.calibration import ENSEMBLE_FILE
+        for path in (ENSEMBLE_FILE, ROOT / "docs" / "ensemble_results.json"):
+            path.write_text(text)
+            print(f"published: {path}")
     state.save(finished=True)
     print(f"results: {out / 'results.json'}, {out / 'results.md'}")
     return 0
@@ -147,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--np", type=positive_int, default=2, help="MPI ranks of each main job (default 2)")
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
     p.add_argument("--fresh", action="store_true", help="start again: ignore the restart points in --out")
+    p.add_argument("--publish", action="store_true",
+                   help="also write the results to postproc/soilbag/data/ensemble.json (which the main job's report "
+                        "sets every run beside) and docs/ensemble_results.json (make ensemble does)")
     p.add_argument("run_args", nargs=argparse.REMAINDER,
                    help="after --: options of every main job (python3 -m soilbag run --help), e.g. -- --cycles 1 "
                         "--B 0.2 --H 0.06 --count 100")
