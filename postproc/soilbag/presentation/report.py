@@ -17,7 +17,7 @@ from ..analysis.statistics import Interval, prediction_halfwidth
 from ..analysis.summary import (ENSEMBLE_OUTPUTS, PHASE_NAMES, comparable_settings, run_summary, scene_summary,
                                 settings_differences)
 from ..analysis.metrics import table as cycle_table
-from ..model.calibration import ACCURACY_FILE, ENSEMBLE_FILE, provenance_text
+from ..model.calibration import ACCURACY_FILE, ENSEMBLE_FILE, QUASISTATIC_FILE, provenance_text
 
 
 def _verdict(ok: bool | None) -> str:
@@ -162,6 +162,8 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) ->
     numerical settings: the study's run with the same time-step fraction, rate,
     damping and servo gain, its errors against the converged reference."""
     lines = ["## Accuracy of these settings", ""]
+    if float(variables.get("eq_ratio", 0) or 0) > 0 or float(variables.get("eq_rate", 0) or 0) > 0:
+        return lines + quasistatic_accuracy(variables, scene=scene)
     if scene is not None and not scene.is_paper_bag:
         lines += ["The accuracy study ran on the paper's bag (B = 0.4 m, H = 0.1 m, 180 bag disks, 479 soil disks); "
                   f"this run's bag is another ({scene.describe()}), so the study's errors are a guide for these "
@@ -216,13 +218,69 @@ def accuracy_section(variables: dict, path: Path = ACCURACY_FILE, scene=None) ->
     return lines
 
 
-def ensemble_section(runs: dict[str, an.Run], strength: dict | None, path: Path = ENSEMBLE_FILE) -> list[str]:
+# the equilibrium control's knobs (decks/soilbag_cyclic) a run must share with a run of the quasi-static study
+EQ_KNOBS = ("eq_ratio", "eq_stages", "eq_rate", "eq_max", "rate", "alpha", "servo_alpha")
+EQ_DEFAULTS = {"eq_stages": 1, "eq_rate": 0}
+
+
+def quasistatic_accuracy(variables: dict, path: Path | None = None, scene=None) -> list[str]:
+    """What the quasi-static study (docs/quasistatic.md) measured for a run under
+    equilibrium control: its run with the same tolerance, increments, maximum hold,
+    rate and damping, its errors against the study's reference beside the noise
+    floor at those settings."""
+    path = QUASISTATIC_FILE if path is None else path
+    lines = []
+    if scene is not None and not scene.is_paper_bag:
+        lines += ["The quasi-static study ran on the paper's bag; this run's bag is another "
+                  f"({scene.describe()}), so its errors are a guide for these settings, not a measurement of this bag.",
+                  ""]
+    if not path.exists():
+        return lines + ["Not known: no quasi-static study (postproc/soilbag/data/quasistatic.json, made by "
+                        "`make study`).", ""]
+    study = json.loads(path.read_text())
+
+    def knob(src: dict, k: str) -> float:
+        return float(src.get(k, EQ_DEFAULTS.get(k, 0)) or 0)
+
+    want = {k: knob(variables, k) for k in EQ_KNOBS}
+    match = [(n, r) for n, r in study["runs"].items() if r["np"] == 1 and r["group"] not in ("today", "reference")
+             and all(math.isclose(knob(r["settings"], k), want[k], rel_tol=1e-9, abs_tol=1e-300) for k in EQ_KNOBS)]
+    settings = (f"force ratio {want['eq_ratio']:g}, {int(want['eq_stages'])} load increments per ramp, at most "
+                f"{want['eq_max']:g} s per hold, rate {want['rate']:g} N/s per m between the holds"
+                + (f", strain-rate tolerance {want['eq_rate']:g} 1/s" if want["eq_rate"] else "")
+                + f", damping {want['alpha']:g}, servo gain {want['servo_alpha']:g}")
+    if not match:
+        return lines + [f"The quasi-static study has no run at these settings ({settings}); see docs/quasistatic.md "
+                        "for the settings it measured.", ""]
+    name, r = match[0]
+    noise = study.get("noise_floor", {})
+    goal = study.get("goal", 0.02)
+    labels = {"eps_peak": "peak strain", "eps_res": "residual strain", "T_peak": "tension at the peaks",
+              "W": "work per cycle", "dyy": "Eq. 4 difference yy (points)", "dxx": "Eq. 4 difference xx (points)"}
+    ref = study["reference"]["settings"]
+    lines += [f"These settings ({settings}) are the quasi-static study's run `{name}` (docs/quasistatic.md). Its errors "
+              f"against the study's reference (force ratio {ref.get('eq_ratio'):g}, {ref.get('eq_stages')} increments) "
+              "over the three cycles, by output, beside the round-off noise floor at the study's default:",
+              "", "| output | error [%] | noise floor [%] | within 2 % or the noise floor |", "|---|---|---|---|"]
+    for k, label in labels.items():
+        e = r["errors_by_kind"].get(k, float("nan"))
+        ok = e <= max(goal, noise.get(k, 0.0))
+        lines.append(f"| {label} | {100 * e:.2f} | {100 * noise.get(k, float('nan')):.2f} | {'yes' if ok else 'no'} |")
+    lines += ["", "The study ran its own sample of the same generator at a time step of 0.5 of the critical one as its "
+              "tool estimates it (the time step does not change the outputs beyond their noise floor between 0.33 and "
+              "0.65 of the critical one: docs/accuracy.md), so these are the errors of the settings, not of this run's "
+              "numbers.", ""]
+    return lines
+
+
+def ensemble_section(runs: dict[str, an.Run], strength: dict | None, path: Path | None = None) -> list[str]:
     """This run beside the ensemble (make ensemble: postproc/soilbag/data/ensemble.json)
     when it ran the ensemble's scene and settings: each per-cycle output against
     the ensemble's mean, the 95 % interval of that mean and the 95 % prediction
     interval of one run (a single run scatters by the ensemble's sd, so it is judged
     against the latter and flagged when outside); each finding's verdict over the
     ensemble beside this run's own value of its criteria."""
+    path = ENSEMBLE_FILE if path is None else path
     lines = ["## This run beside the ensemble", ""]
     if not path.exists():
         return lines + ["Not known: no ensemble (postproc/soilbag/data/ensemble.json, made by `make ensemble`).", ""]
