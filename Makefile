@@ -10,7 +10,8 @@
 #            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old"),
 #            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100"),
 #            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1"),
-#            ENSEMBLE_ARGS (options of python3 -m soilbag ensemble, e.g. "--seeds 1 2 3 -- --cycles 1").
+#            ENSEMBLE_ARGS (options of python3 -m soilbag ensemble, e.g. "--seeds 1 2 3 -- --cycles 1"),
+#            STUDY_PART (make study: accuracy, quasistatic or both, default both).
 
 BUILD ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
@@ -22,6 +23,7 @@ CMAKE_ARGS ?=
 RUN_ARGS ?=
 BENCH_ARGS ?=
 SOAK_ARGS ?=
+STUDY_PART ?= both
 
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
 export PYTHONDONTWRITEBYTECODE := 1
@@ -72,12 +74,14 @@ biaxial: build
 	@"$(py)" -m soilbag biaxial --build $(BUILD) --np $(NP) --out runs/biaxial \
 	  --strength-file postproc/soilbag/data/soil_strength.json
 
-# Error against run time of the cyclic test (docs/accuracy.md): the sweep (resumable,
-# about an hour on 2 cores) and its page, docs/accuracy_pareto.png and
-# postproc/soilbag/data/accuracy.json (committed; the main job's report quotes it)
+# Error against run time of the cyclic test, in two parts (STUDY_PART: accuracy, quasistatic
+# or both, the default): the sweep of time step, rate, damping and servo gain (docs/accuracy.md,
+# postproc/soilbag/data/accuracy.json; about an hour on 2 cores) and the equilibrium-controlled
+# loading with the converged default (docs/quasistatic.md, postproc/soilbag/data/quasistatic.json;
+# about 1.5 hours on 2 cores); resumable, the data files committed (the main job's report quotes them)
 study: build
-	@"$(py)" -m soilbag study run --no-resolution --build $(BUILD)
-	@"$(py)" -m soilbag study report --build $(BUILD)
+	@"$(py)" -m soilbag study run --part $(STUDY_PART) --no-resolution --build $(BUILD)
+	@"$(py)" -m soilbag study report --part $(STUDY_PART) --build $(BUILD)
 
 # Soilbags compressed to failure against the paper's strength formula (docs/failure.md):
 # 3 aspect ratios x 3 seeds x 3 fabric strengths, a stiff fabric and a rate check, two runs

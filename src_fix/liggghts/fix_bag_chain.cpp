@@ -1076,14 +1076,18 @@ void FixBagChain::bond_loop(double dt) {
         core::bond_damping_2d(law, dp, q, out);
       }
       rep = out.report;
-      if (rep.broke && w.slot_i >= 0) note_break(w.bond, xi[0] + 0.5 * q.dx, xi[1] + 0.5 * q.dy, rep);
-      const double broken = rep.broke ? 1.0 : 0.0;
-      s[kBrokenFlag] = broken;
+      // a break is rare (once per bond at most) and never happens to an unbreakable
+      // bag: its bookkeeping (the flag, the event record) stays off the bond loop's
+      // straight path (the flag was 0, or the loop would have skipped the bond)
+      if (__builtin_expect(rep.broke, 0)) {
+        if (w.slot_i >= 0) note_break(w.bond, xi[0] + 0.5 * q.dx, xi[1] + 0.5 * q.dy, rep);
+        s[kBrokenFlag] = 1.0;
+        if (twin) twin[kBrokenFlag] = 1.0;
+      }
       s[kLastLength] = rep.length;
       s[kShear2D] = st.fs;
       s[kMoment2D] = st.m;
-      if (twin) {  // (four stores, not a call to memmove)
-        twin[kBrokenFlag] = broken;
+      if (twin) {  // (three stores, not a call to memmove)
         twin[kLastLength] = rep.length;
         twin[kShear2D] = st.fs;
         twin[kMoment2D] = st.m;

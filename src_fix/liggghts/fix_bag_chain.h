@@ -143,7 +143,8 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   // step, midpoint x y, strain, sigma, tau at the break)
   std::vector<double> breaks_;
   std::vector<double> gathered_;  // chain atoms' centres etc. of the last statistics (gather_atoms)
-  void note_break(int bond, double xm, double ym, const soilbag::core::BondReport &rep);
+  // out of line and cold: called at most once per bond and run, from the bond loop
+  __attribute__((noinline, cold)) void note_break(int bond, double xm, double ym, const soilbag::core::BondReport &rep);
   double leak_count_[kLeakEntries];
   std::string leak_file_;          // per-event records (keyword leak_file; "": none)
   FILE *leak_fp_;                  // open on rank 0

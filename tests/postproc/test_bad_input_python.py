@@ -103,6 +103,11 @@ OPTIONS = [
     ("study --only unknown", ["study", "report", "--only", "dt_0.3"], "--only dt_0.3: no such run in the plan (its "
                                                                       "runs: ref, base, "),
     ("study --build missing", ["study", "run", "--build", "/no/such/build"], "--build /no/such/build: no such folder"),
+    ("study --part unknown", ["study", "run", "--part", "fast"], "argument --part: invalid choice: 'fast'"),
+    ("study --quick quasistatic", ["study", "run", "--quick", "--part", "quasistatic"],
+     "--quick checks the accuracy part's machinery only; it cannot be given with --part quasistatic"),
+    ("study --only unknown quasistatic", ["study", "report", "--part", "quasistatic", "--only", "ref"],
+     "--only ref: no such run in the plan (its runs: qs_ref, qs_today, "),
 ]
 
 

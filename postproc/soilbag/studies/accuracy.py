@@ -338,10 +338,10 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     from . import quasistatic
     parts = ["accuracy", "quasistatic"] if a.part == "both" else [a.part]
-    if a.what in ("run", "all"):
-        check_build(p, a.build)
     if a.quick and "quasistatic" in parts:
         p.error("--quick checks the accuracy part's machinery only; it cannot be given with --part quasistatic")
+    if a.what in ("run", "all"):
+        check_build(p, a.build)
     if a.only:
         # the names do not depend on the samples' time steps: the plan of any dt has them all
         known = [s.name for s in plan(1e-6, a.quick)] if "accuracy" in parts else []

@@ -39,30 +39,35 @@ CANDIDATE = {"eq_ratio": 1e-4, "eq_stages": 4, "eq_max": 1.0}
 REFERENCE = {"eq_ratio": 1e-5, "eq_stages": 16, "eq_max": 2.0}
 PREFIX = "qs_"
 PLAN = "plan_quasistatic.json"   # beside the accuracy part's plan.json in runs/study
+# pairs (coarser, finer, what changes) whose differences show how far the reference is converged
+REF_CHECKS = (("qs_stages_16", "qs_ref", "force ratio 1e-4 → 1e-5 at 16 increments"),
+              ("qs_stages_8", "qs_stages_16", "8 → 16 increments at 1e-4"),
+              ("qs_ratio_0.001", "qs_default", "force ratio 1e-3 → 1e-4 at 4 increments"))
 
 
 def plan(dt_crit: float) -> list[Spec]:
     """The quasi-static sweep (names start with qs_, so they share the accuracy
-    study's run folder without clashing)."""
+    study's run folder without clashing).  Whether the reference is converged is
+    read from pairs of the sweep (REF_CHECKS), not from runs of its own.  Cut for
+    the machine time they would have cost on the shared 2-core machine: copies of
+    the reference at half its rate or half its increments, the candidate at a
+    tolerance of 1e-5 and at rates of 4.8e4 and 9.6e4, and the strain-rate
+    criterion (eq_rate)."""
     base = settings(dt=float(f"{BASE_FRACTION * dt_crit:.3g}"))
     cand = {**base, **CANDIDATE}
     ref = {**base, **REFERENCE}
     specs = [Spec("qs_ref", "reference", ref),
              # today's default (no equilibrium control), against the quasi-static reference
              Spec("qs_today", "today", base),
-             # is the reference converged? one step coarser in the increments (the rate between
-             # the holds is checked at the candidate's tolerance: qs_rate_*; a rate check of the
-             # reference itself would cost about 45 CPU minutes, more than the study could spend)
-             Spec("qs_ref_stages_8", "ref-check", {**ref, "eq_stages": 8}),
              # the candidate and its round-off twins (noise floor at this setting)
              Spec("qs_default", "noise", cand),
              Spec("qs_default_p1", "noise", cand, perturb=1e-9),
              Spec("qs_default_np2", "noise", cand, np=2)]
-    specs += [Spec(f"qs_ratio_{r:g}", "eq_ratio", {**cand, "eq_ratio": r}) for r in (1e-3, 1e-5)]
+    # the tolerance one step looser (one step tighter: qs_stages_16 against qs_ref, at 16 increments)
+    specs += [Spec("qs_ratio_0.001", "eq_ratio", {**cand, "eq_ratio": 1e-3})]
     specs += [Spec(f"qs_stages_{n}", "eq_stages", {**cand, "eq_stages": n}) for n in (1, 2, 8, 16)]
-    specs += [Spec(f"qs_rate_{r:g}", "rate", {**cand, "rate": r}) for r in (9.6e4, 4.8e4, 1.2e4)]
-    # the strain-rate criterion on top of the force ratio: plate speed below 1e-3 H per s
-    specs += [Spec("qs_speed_1e-3", "eq_rate", {**cand, "eq_rate": 1e-3})]
+    # the rate between the holds halved (twice the rate: cut for time, see the module doc)
+    specs += [Spec("qs_rate_12000", "rate", {**cand, "rate": 1.2e4})]
     return specs
 
 
@@ -205,13 +210,14 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
          "(`soilbag.analysis.metrics.peak_row`): both are equilibrium states.", "",
          "Choices the issue left open:", "",
          "* **The reference** is the tightest and finest setting of the study: the preparation's tolerance 1e-5 "
-         f"(the paper's), {REFERENCE['eq_stages']} increments per ramp, the deck's rate between the holds. One run halves "
-         "its increments (8): its difference shows how far it is converged in them; its dependence on the rate between "
-         "the holds is judged from the candidate's rate runs (a rate check of the reference itself would have cost "
-         "about 45 CPU minutes, more than this study could spend).",
+         f"(the paper's), {REFERENCE['eq_stages']} increments per ramp, the deck's rate between the holds. How far it "
+         "is converged is read from pairs of runs one step apart at the fine end (next section); its dependence on the "
+         "rate between the holds from the candidate at half the rate. Planned and cut for the machine time (the "
+         "study shared the 2-core machine with the ensemble and two other jobs): the reference at half its rate or "
+         "half its increments (about 45 and 18 CPU minutes), the candidate at a tolerance of 1e-5 and at rates of "
+         "4.8e4 and 9.6e4, and the strain-rate criterion (`eq_rate`).",
          "* **The knobs** are varied one at a time around a candidate (force ratio 1e-4, 4 increments, the deck's rate "
-         "2.4e4 N/s per m): the tolerance, the number of increments, the rate between the holds, and the strain-rate "
-         "criterion on top of the force ratio.",
+         "2.4e4 N/s per m): the tolerance, the number of increments and the rate between the holds.",
          "* **Noise floor** at the candidate, from three round-off twins (a time step changed by 1e-9, 2 ranks): the "
          "limit for each output is max(2 %, its floor), as the issue states.",
          "* **Errors** as in docs/accuracy.md: relative for strains, tension and work, absolute (points) for the Eq. 4 "
@@ -242,16 +248,19 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
           "| noise floor, today's loading [%] | " + " | ".join(_fmt_pct(old_floor.get(k)) for k in kinds) + " |",
           "| limit max(2 %, floor) [%] | " + " | ".join(_fmt_pct(limit(k)) for k in kinds) + " |", ""]
     L += ["## Is the reference converged?", "",
-          "| run | what it changes | " + " | ".join(acc.LABELS[k] for k in kinds) + " | within the limits |",
+          "Differences between pairs of runs that differ by one step of a knob, at the fine end of the sweep: where "
+          "they are within the limits, a further step would not move the outputs beyond what can be resolved, and "
+          "the reference (the finer of each pair's knobs together) is converged as far as single runs can show.", "",
+          "| pair | what changes | " + " | ".join(acc.LABELS[k] for k in kinds) + " | within the limits |",
           "|---|---|" + "---|" * len(kinds) + "---|"]
-    for name, what in (("qs_ref_stages_8", "8 increments instead of 16"),):
-        r = byname.get(name)
-        if r is not None and r.ok:
-            bk = acc.by_kind(r.errors)
-            L.append(f"| {name} | {what} | " + " | ".join(_fmt_pct(bk.get(k)) for k in kinds)
-                     + f" | {'yes' if resolved(r) else 'no'} |")
-    L += ["", "Where these differences are within the limits, the reference is converged as far as single runs can show.",
-          ""]
+    for a_name, b_name, what in REF_CHECKS:
+        a, b = byname.get(a_name), byname.get(b_name)
+        if a is not None and b is not None and a.ok and b.ok:
+            d = acc.by_kind(acc.errors(a.outputs, b.outputs))
+            ok = all(e <= limit(k) for k, e in d.items())
+            L.append(f"| {a_name} → {b_name} | {what} | " + " | ".join(_fmt_pct(d.get(k)) for k in kinds)
+                     + f" | {'yes' if ok else 'no'} |")
+    L += [""]
     # where each output stops changing: the cheapest setting within its limit, per output
     L += ["## Where each output stops changing", "",
           "Per output, the cheapest 1-rank run of the knobs (tolerance, increments, rate, the candidate's twins) whose "
@@ -274,7 +283,7 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
                    key=lambda r: r.settings["rate"])
     if len(rates) > 1:
         L += ["", "## The loading rate under equilibrium control", "",
-              "The same holds at four rates between them: under equilibrium control the rate should matter only "
+              "The same holds at two rates between them: under equilibrium control the rate should matter only "
               "through the path between the equilibrium states (docs/accuracy.md measured 15-75 % without holds).", "",
               "| run | rate [N/s per m] | CPU [s] | " + " | ".join(acc.LABELS[k] for k in kinds) + " |",
               "|---|---|---|" + "---|" * len(kinds)]
