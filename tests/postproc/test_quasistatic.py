@@ -27,8 +27,8 @@ def test_the_plan_varies_one_knob_at_a_time_around_the_candidate():
     # the twins: the same settings, a perturbed time step or 2 ranks
     assert specs["qs_default_p1"].settings == cand and specs["qs_default_p1"].perturb > 0
     assert specs["qs_default_np2"].settings == cand and specs["qs_default_np2"].np == 2
-    # today's default has no equilibrium control; the deck gets the knobs only when set
-    assert "eq_ratio" not in specs["qs_today"].variables()
+    # today's default loads continuously (eq_ratio 0, one increment) whatever the deck's default
+    assert (specs["qs_today"].variables()["eq_ratio"], specs["qs_today"].variables()["eq_stages"]) == (0, 1)
     v = specs["qs_default"].variables()
     assert (v["eq_ratio"], v["eq_stages"], v["eq_max"]) == (1e-4, 4, 1.0)
 

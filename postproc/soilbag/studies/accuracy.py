@@ -148,6 +148,10 @@ class Spec:
         for key in ("hold_trough",) + EQ_KEYS:
             if s.get(key):
                 out[key] = s[key]
+        # the accuracy part's runs (and the quasi-static part's "today") load continuously,
+        # without equilibrium control, whatever the deck's default
+        if not (s.get("eq_ratio") or s.get("eq_rate")):
+            out.update({"eq_ratio": 0, "eq_stages": 1})
         return out
 
 
