@@ -105,3 +105,21 @@ def test_a_run_beside_the_ensemble_is_flagged_only_outside_the_range_of_one_run(
     assert "differ from the ensemble" in text and "smooth rate: 12000 vs 24000" in text
     assert "| smooth |" not in text
     assert "Not known: no ensemble" in "\n".join(report.ensemble_section({"smooth": run}, None, tmp_path / "none"))
+
+
+def test_the_findings_table_of_the_ensemble_and_of_one_run_beside_it():
+    judged = [{"finding": 1, "text": "T nonlinear", "verdict": REPRODUCED,
+               "criteria": [{"key": "slope_ratio[-]", "meaning": "slope ratio", "claim": "above", "threshold": 1.3,
+                             "n": 8, "mean": 1.84, "ci95": 0.2, "sd": 0.24, "verdict": REPRODUCED}]},
+              {"finding": 6, "text": "plastic strain", "verdict": NOT_DECIDED,
+               "criteria": [{"key": "a[-]", "meaning": "a", "claim": "above", "threshold": 0.02, "n": 8, "mean": 0.1,
+                             "ci95": 0.01, "sd": 0.01, "verdict": REPRODUCED},
+                            {"key": "b[-]", "meaning": "b", "claim": "below", "threshold": 0.25, "n": 8, "mean": 0.25,
+                             "ci95": 0.1, "sd": 0.1, "verdict": NOT_DECIDED}]}]
+    plain = report.findings_table(judged)
+    assert len(plain) == 2 + 3 and all(line.count("|") == 9 for line in plain)
+    assert plain[2].startswith("| 1. T nonlinear | **reproduced** | slope ratio (`slope_ratio[-]`) | above 1.3 | 8 |")
+    assert plain[4].startswith("| | | b (`b[-]`) | below 0.25 |")
+    beside = report.findings_table(judged, {"slope_ratio[-]": 1.9, "a[-]": None})
+    assert all(line.count("|") == 10 for line in beside)
+    assert beside[2].endswith("| reproduced | 1.9 |") and beside[3].endswith("| reproduced | — |")

@@ -273,6 +273,25 @@ def quasistatic_accuracy(variables: dict, path: Path | None = None, scene=None) 
     return lines
 
 
+def findings_table(judged: list[dict], this_run: dict | None = None) -> list[str]:
+    """The paper's findings judged over an ensemble (soilbag.studies.ensemble.judge) as
+    a table: each finding's verdict and each criterion's interval and verdict; with
+    `this_run` (criterion key -> value) a column with one run's own values."""
+    lines = ["| finding | verdict | criterion | claim | n | mean ± 95 % | sd | criterion's verdict |"
+             + (" this run |" if this_run is not None else ""),
+             "|---|---|---|---|---|---|---|---|" + ("---|" if this_run is not None else "")]
+    for f in judged:
+        for k, c in enumerate(f["criteria"]):
+            head = f"| {f['finding']}. {f['text']} | **{f['verdict']}** |" if k == 0 else "| | |"
+            row = (f"{head} {c['meaning']} (`{c['key']}`) | {c['claim']} {c['threshold']:g} | {c['n']} | "
+                   f"{c['mean']:.4g} ± {c['ci95']:.3g} | {c['sd']:.3g} | {c['verdict']} |")
+            if this_run is not None:
+                x = this_run.get(c["key"])
+                row += f" {'—' if x is None else f'{x:.4g}'} |"
+            lines.append(row)
+    return lines
+
+
 def ensemble_section(runs: dict[str, an.Run], strength: dict | None, path: Path | None = None) -> list[str]:
     """This run beside the ensemble (make ensemble: postproc/soilbag/data/ensemble.json)
     when it ran the ensemble's scene and settings: each per-cycle output against
@@ -326,17 +345,9 @@ def ensemble_section(runs: dict[str, an.Run], strength: dict | None, path: Path 
               if outside else "Every output of this run lies within the range of one run of the ensemble.", ""]
     judged = ens.get("findings", [])
     if judged:
-        values = fd.criteria(runs, strength)
         lines += ["The paper's findings over the ensemble (each decided by the 95 % interval of its criteria's means; "
-                  "reproduced when all its criteria are), with this run's own values:", "",
-                  "| finding | over the ensemble | criterion | claim | ensemble mean ± 95 % | this run |",
-                  "|---|---|---|---|---|---|"]
-        for f in judged:
-            for k, c in enumerate(f["criteria"]):
-                head = f"| {f['finding']} | **{f['verdict']}** |" if k == 0 else "| | |"
-                x = values.get(c["key"])
-                lines.append(f"{head} {c['meaning']} | {c['claim']} {c['threshold']:g} | "
-                             f"{c['mean']:.4g} ± {c['ci95']:.3g} | {'—' if x is None else f'{x:.4g}'} |")
+                  "reproduced when all its criteria are), with this run's own values:", ""]
+        lines += findings_table(judged, fd.criteria(runs, strength))
         lines.append("")
     return lines
 

@@ -30,6 +30,7 @@ from ..analysis import findings as fd
 from ..analysis.summary import ENSEMBLE_OUTPUTS as OUTPUTS
 from ..analysis.summary import comparable_settings
 from ..analysis.statistics import Interval, combined_verdict, interval, verdict
+from ..presentation.report import findings_table
 
 def seed_values(summary: dict) -> dict:
     """{(case, cycle, key): value} of one seed's summary.json, and the leaks."""
@@ -117,14 +118,8 @@ def markdown(rows: list[dict], provenance: dict) -> list[str]:
                   "sample's run and a claim about it. A criterion is *reproduced* when the whole 95 % interval of its "
                   "mean lies on the claimed side of its threshold, *not reproduced* when it lies wholly on the other "
                   "side, *not decided* when it contains the threshold (this many samples cannot tell); a finding is "
-                  "reproduced when all its criteria are, not reproduced when one is not.", "",
-                  "| finding | verdict | criterion | claim | n | mean ± 95 % | sd | criterion's verdict |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for f in judged:
-            for k, c in enumerate(f["criteria"]):
-                head = f"| {f['finding']}. {f['text']} | **{f['verdict']}** |" if k == 0 else "| | |"
-                lines.append(f"{head} {c['meaning']} (`{c['key']}`) | {c['claim']} {c['threshold']:g} | {c['n']} | "
-                             f"{c['mean']:.4g} ± {c['ci95']:.3g} | {c['sd']:.3g} | {c['verdict']} |")
+                  "reproduced when all its criteria are, not reproduced when one is not.", ""]
+        lines += findings_table(judged)
     return lines
 
 
