@@ -41,6 +41,12 @@ def test_ensemble_resumes_without_redoing_finished_seeds(tmp_path):
     first = out / "seed_3" / "cyclic_smooth" / "cyclic.txt"
     stamp = first.stat().st_mtime_ns
     assert not (out / "results.json").exists()
+    # the results so far need two finished seeds: one is refused, naming the count, and nothing runs
+    res = subprocess.run([sys.executable, "-m", "soilbag", "ensemble", "--out", str(out), "--np", "1", "--seeds", "3",
+                          "4", "--results-so-far", *RUN], env={**os.environ, "PYTHONPATH": str(ROOT / "postproc")},
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode != 0 and "1 seed(s) finished so far; an interval needs 2" in res.stderr + res.stdout
+    assert not (out / "results.json").exists() and first.stat().st_mtime_ns == stamp
     again = ensemble(out, [3, 4])
     text, _ = again.communicate(timeout=900)
     assert again.returncode == 0, text[-3000:]

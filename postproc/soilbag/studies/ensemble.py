@@ -82,24 +82,40 @@ TWIN_KEYS = {"strain_peak[-]": "eps_peak", "strain_residual[-]": "eps_res", "loo
              "T_dem[N/m]": "T_peak", "dyy[-]": "dyy", "dxx[-]": "dxx"}
 
 
-def twin_noise() -> dict:
-    from ..model.calibration import ACCURACY_FILE
+def twin_noise(equilibrium_control: bool = False) -> dict:
+    """The round-off twins' differences of the settings the ensemble ran: the
+    quasi-static study's (postproc/soilbag/data/quasistatic.json) under equilibrium
+    control, the accuracy study's (accuracy.json) for continuous loading."""
+    from ..model.calibration import ACCURACY_FILE, QUASISTATIC_FILE
     try:
-        return json.loads(ACCURACY_FILE.read_text()).get("noise_floor", {})
+        return json.loads((QUASISTATIC_FILE if equilibrium_control else ACCURACY_FILE).read_text()).get("noise_floor", {})
     except (OSError, ValueError):
         return {}
 
 
-def markdown(rows: list[dict], provenance: dict) -> list[str]:
+def under_equilibrium_control(summary: dict) -> bool:
+    """Whether a seed's cases loaded under equilibrium control (eq_ratio or eq_rate > 0)."""
+    def on(v):
+        return float(v.get("eq_ratio", 0) or 0) > 0 or float(v.get("eq_rate", 0) or 0) > 0
+    return any(on(r.get("variables", {})) for r in summary["runs"].values())
+
+
+def markdown(rows: list[dict], provenance: dict, noise: dict | None = None) -> list[str]:
     labels = {key: (label, unit, scale) for _, key, label, unit, scale in OUTPUTS}
     labels["outside_end[-]"] = ("soil disks outside the bag at the end", "-", 1.0)
-    noise = twin_noise()
+    noise = twin_noise() if noise is None else noise
     lines = [f"# The paper's cyclic test over {provenance['seeds']} samples", "",
              f"`{provenance['command']}`, {provenance['date']}, {provenance['machine']}. Means over the samples "
              "± the 95 % interval of the mean (Student's t), the standard deviation (sd) and the coefficient of "
              "variation (cv = sd / |mean|): the sample-to-sample scatter; beside it the round-off scatter of one "
-             "sample, the largest difference of the accuracy study's twin runs (relative; for the Eq. 4 differences, "
-             "absolute, in their own unit).", "",
+             "sample, the rms difference of the study's round-off twins at these settings (docs/quasistatic.md under "
+             "equilibrium control, docs/accuracy.md for continuous loading; relative, for the Eq. 4 differences "
+             "absolute, in their own unit).", ""]
+    if provenance.get("partial"):
+        lines += [f"**Partial**: the seeds finished so far ({', '.join(map(str, provenance['seed_list']))}) of the "
+                  f"{len(provenance['planned_seeds'])} planned; the ensemble goes on when its command is run again.",
+                  ""]
+    lines += [
              "| case | cycle | output | n | mean | ± 95 % | sd | cv | round-off twins |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -147,28 +163,64 @@ def run_ensemble(out: Path, a, argv: list[str]) -> int:
                   "finished seeds are restart points: fix the cause and run the same command again", file=sys.stderr)
             return res.returncode
         state.save(seeds={**state.data.get("seeds", {}), str(seed): time.monotonic() - t0})
-    per_seed = {s: seed_values(json.loads((out / f"seed_{s}" / "summary.json").read_text())) for s in a.seeds}
+    write_results(out, a, argv, a.seeds, state, time.monotonic() - start)
+    state.save(finished=True)
+    return 0
+
+
+def write_results(out: Path, a, argv: list[str], seeds: list[int], state, run_time: float) -> None:
+    """results.json and results.md over `seeds` (all of the ensemble's, or with
+    --results-so-far the ones finished so far: then marked partial), and with
+    --publish the package's copies."""
+    from ..io.runner import ROOT
+    per_seed = {s: seed_values(json.loads((out / f"seed_{s}" / "summary.json").read_text())) for s in seeds}
     rows = aggregate(per_seed)
     provenance = {"command": "python3 -m soilbag ensemble " + " ".join(argv),
                   "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
-                  "seeds": len(a.seeds), "wall_s": state.data.get("seeds", {}),
-                  "run_time_s": round(time.monotonic() - start, 1)}
-    first = json.loads((out / f"seed_{a.seeds[0]}" / "summary.json").read_text())
+                  "seeds": len(seeds), "seed_list": list(seeds), "planned_seeds": list(a.seeds),
+                  "partial": list(seeds) != list(a.seeds), "wall_s": state.data.get("seeds", {}),
+                  "run_time_s": round(run_time, 1)}
+    first = json.loads((out / f"seed_{seeds[0]}" / "summary.json").read_text())
+    options = {"seeds": a.seeds, "np": a.np, "run_args": a.run_args}
     text = json.dumps({"provenance": provenance, "options": options,
                        "settings": comparable_settings(first.get("scene"), {c: r.get("variables", {})
                                                                             for c, r in first["runs"].items()}),
                        "rows": [{**r, "values": {str(k): v for k, v in r["values"].items()}} for r in rows],
                        "findings": judge(rows)}, indent=1) + "\n"
     (out / "results.json").write_text(text)
-    (out / "results.md").write_text("\n".join(markdown(rows, provenance)) + "\n")
+    (out / "results.md").write_text("\n".join(markdown(rows, provenance, twin_noise(under_equilibrium_control(first))))
+                                    + "\n")
     if a.publish:
         from ..model.calibration import ENSEMBLE_FILE
         for path in (ENSEMBLE_FILE, ROOT / "docs" / "ensemble_results.json"):
             path.write_text(text)
             print(f"published: {path}")
-    state.save(finished=True)
-    print(f"results: {out / 'results.json'}, {out / 'results.md'}")
+    print(f"results: {out / 'results.json'}, {out / 'results.md'}"
+          + (f" (partial: {len(seeds)} of the {len(a.seeds)} seeds)" if provenance["partial"] else ""))
+
+
+def results_so_far(out: Path, a, argv: list[str]) -> int:
+    """--results-so-far: the results over the seeds an ensemble with these options has
+    finished (its restart points), without running anything."""
+    from .paper import STATE_FILE, RunState
+    path = out / STATE_FILE
+    if not path.exists():
+        raise SystemExit(f"python3 -m soilbag ensemble: {out} holds no ensemble (no {STATE_FILE})")
+    # read only: the ensemble may be running and saving its restart points meanwhile
+    try:
+        data = json.loads(path.read_text())
+    except ValueError as e:
+        raise SystemExit(f"python3 -m soilbag ensemble: {path}: not readable as JSON ({e})")
+    options = {"seeds": a.seeds, "np": a.np, "run_args": a.run_args}
+    if data.get("options") != options:
+        raise SystemExit(f"python3 -m soilbag ensemble: {out} holds an ensemble started with other options "
+                         f"({data.get('options')}): give the same options")
+    state = RunState(None, data)
+    done = [s for s in a.seeds if str(s) in data.get("seeds", {}) and (out / f"seed_{s}" / "summary.json").exists()]
+    if len(done) < 2:
+        raise SystemExit(f"python3 -m soilbag ensemble: {out}: {len(done)} seed(s) finished so far; an interval needs 2")
+    write_results(out, a, argv, done, state, 0.0)
     return 0
 
 
@@ -183,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--np", type=positive_int, default=2, help="MPI ranks of each main job (default 2)")
     p.add_argument("--build", default=None, help="build folder holding liggghts-soilbag")
     p.add_argument("--fresh", action="store_true", help="start again: ignore the restart points in --out")
+    p.add_argument("--results-so-far", action="store_true",
+                   help="run nothing: write the results over the seeds finished so far (marked partial)")
     p.add_argument("--publish", action="store_true",
                    help="also write the results to postproc/soilbag/data/ensemble.json (which the main job's report "
                         "sets every run beside) and docs/ensemble_results.json (make ensemble does)")
@@ -197,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
     bad = [x for x in a.run_args if x in ("--seed", "--tries", "--out", "--np")]
     if bad:
         p.error(f"{bad[0]} is the ensemble's own (give --seeds / --out / --np to the ensemble)")
+    if a.results_so_far:
+        return results_so_far(a.out.resolve(), a, argv)
     check_build(p, a.build)
     return run_ensemble(a.out.resolve(), a, argv)
 
