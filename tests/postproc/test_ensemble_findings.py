@@ -123,3 +123,46 @@ def test_the_findings_table_of_the_ensemble_and_of_one_run_beside_it():
     beside = report.findings_table(judged, {"slope_ratio[-]": 1.9, "a[-]": None})
     assert all(line.count("|") == 10 for line in beside)
     assert beside[2].endswith("| reproduced | 1.9 |") and beside[3].endswith("| reproduced | — |")
+
+
+def _fake_ensemble(folder, seeds, finished, peaks, run_args=("--cycles", "1")):
+    """An ensemble folder as the runner leaves it: restart points and a summary per finished seed."""
+    folder.mkdir()
+    state = {"format": "soilbag ensemble restart points 1",
+             "options": {"seeds": list(seeds), "np": 1, "run_args": list(run_args)},
+             "seeds": {str(s): 60.0 for s in finished}}
+    (folder / "run_state.json").write_text(json.dumps(state))
+    for s in finished:
+        (folder / f"seed_{s}").mkdir()
+        summary = {"scene": {"B[m]": 0.4}, "runs": {"smooth": {"variables": {"rate": "24000"},
+                   "cycles": [{"cycle[-]": 1, "strain_peak[-]": peaks[s]}]}}, "findings": {"slope_ratio[-]": 1.5}}
+        (folder / f"seed_{s}" / "summary.json").write_text(json.dumps(summary))
+
+
+def test_ensembles_run_in_pieces_merge_into_one_result(tmp_path):
+    import subprocess
+    import sys
+    from soilbag.io.runner import ROOT
+    peaks = {1: 0.30, 2: 0.32, 5: 0.31, 6: 0.33}
+    _fake_ensemble(tmp_path / "a", range(1, 9), [1, 2], peaks)       # planned 1-8, stopped after two
+    _fake_ensemble(tmp_path / "b", [5, 6, 7, 8], [5, 6], peaks)
+    _fake_ensemble(tmp_path / "c", [2, 3], [2], peaks)                # seed 2 again
+    _fake_ensemble(tmp_path / "d", [9], [], peaks, run_args=("--cycles", "3"))
+
+    def ens(*args):
+        return subprocess.run([sys.executable, "-m", "soilbag", "ensemble", "--np", "1", *args, "--", "--cycles", "1"],
+                              capture_output=True, text=True, env={"PYTHONPATH": str(ROOT / "postproc"),
+                                                                   "PATH": "/usr/bin:/bin"})
+    res = ens("--out", str(tmp_path / "a"), "--results-so-far", "--merge", str(tmp_path / "b"))
+    assert res.returncode == 0, res.stderr
+    out = json.loads((tmp_path / "a" / "results.json").read_text())
+    row = next(r for r in out["rows"] if r["output"] == "strain_peak[-]")
+    assert row["n"] == 4 and row["mean"] == pytest.approx(0.315)
+    assert out["provenance"]["seed_list"] == [1, 2, 5, 6] and out["provenance"]["partial"] is True
+    assert out["provenance"]["planned_seeds"] == list(range(1, 9))
+    assert "**Partial**: the seeds finished so far (1, 2, 5, 6) of the 8 planned" in \
+        (tmp_path / "a" / "results.md").read_text()
+    res = ens("--out", str(tmp_path / "a"), "--results-so-far", "--merge", str(tmp_path / "c"))
+    assert res.returncode != 0 and "seed(s) 2 are also finished in" in res.stderr
+    res = ens("--out", str(tmp_path / "a"), "--results-so-far", "--merge", str(tmp_path / "d"))
+    assert res.returncode != 0 and "holds an ensemble started with other options" in res.stderr

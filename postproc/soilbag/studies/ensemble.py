@@ -163,25 +163,28 @@ def run_ensemble(out: Path, a, argv: list[str]) -> int:
                   "finished seeds are restart points: fix the cause and run the same command again", file=sys.stderr)
             return res.returncode
         state.save(seeds={**state.data.get("seeds", {}), str(seed): time.monotonic() - t0})
-    write_results(out, a, argv, a.seeds, state, time.monotonic() - start)
+    write_results(out, a, argv, {s: out / f"seed_{s}" for s in a.seeds}, list(a.seeds), state.data.get("seeds", {}),
+                  time.monotonic() - start)
     state.save(finished=True)
     return 0
 
 
-def write_results(out: Path, a, argv: list[str], seeds: list[int], state, run_time: float) -> None:
-    """results.json and results.md over `seeds` (all of the ensemble's, or with
-    --results-so-far the ones finished so far: then marked partial), and with
-    --publish the package's copies."""
+def write_results(out: Path, a, argv: list[str], folders: dict[int, Path], planned: list[int], wall: dict,
+                  run_time: float) -> None:
+    """results.json and results.md in `out` over the seeds of `folders` (seed -> its
+    main job's folder: all the planned seeds, or with --results-so-far the ones
+    finished so far, then marked partial), and with --publish the package's copies."""
     from ..io.runner import ROOT
-    per_seed = {s: seed_values(json.loads((out / f"seed_{s}" / "summary.json").read_text())) for s in seeds}
+    seeds = sorted(folders)
+    per_seed = {s: seed_values(json.loads((folders[s] / "summary.json").read_text())) for s in seeds}
     rows = aggregate(per_seed)
     provenance = {"command": "python3 -m soilbag ensemble " + " ".join(argv),
                   "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
                   "machine": f"{platform.node()} ({platform.machine()}, {os.cpu_count()} cores)",
-                  "seeds": len(seeds), "seed_list": list(seeds), "planned_seeds": list(a.seeds),
-                  "partial": list(seeds) != list(a.seeds), "wall_s": state.data.get("seeds", {}),
-                  "run_time_s": round(run_time, 1)}
-    first = json.loads((out / f"seed_{seeds[0]}" / "summary.json").read_text())
+                  "seeds": len(seeds), "seed_list": seeds, "planned_seeds": sorted(planned),
+                  "partial": seeds != sorted(planned), "wall_s": wall, "run_time_s": round(run_time, 1),
+                  "folders": {str(k): str(v) for k, v in folders.items()}}
+    first = json.loads((folders[seeds[0]] / "summary.json").read_text())
     options = {"seeds": a.seeds, "np": a.np, "run_args": a.run_args}
     text = json.dumps({"provenance": provenance, "options": options,
                        "settings": comparable_settings(first.get("scene"), {c: r.get("variables", {})
@@ -197,30 +200,51 @@ def write_results(out: Path, a, argv: list[str], seeds: list[int], state, run_ti
             path.write_text(text)
             print(f"published: {path}")
     print(f"results: {out / 'results.json'}, {out / 'results.md'}"
-          + (f" (partial: {len(seeds)} of the {len(a.seeds)} seeds)" if provenance["partial"] else ""))
+          + (f" (partial: {len(seeds)} of the {len(planned)} seeds)" if provenance["partial"] else ""))
 
 
-def results_so_far(out: Path, a, argv: list[str]) -> int:
-    """--results-so-far: the results over the seeds an ensemble with these options has
-    finished (its restart points), without running anything."""
-    from .paper import STATE_FILE, RunState
+def finished_seeds(out: Path, np_: int, run_args: list[str], seeds: list[int] | None = None) -> tuple[dict, list, dict]:
+    """(seed -> folder, planned seeds, wall times) of the seeds an ensemble folder has
+    finished, from its restart points, read only (the ensemble may be running and
+    saving them meanwhile).  Its ranks and main-job options must be `np_`, `run_args`
+    (and its seeds `seeds` when given)."""
+    from .paper import STATE_FILE
     path = out / STATE_FILE
     if not path.exists():
         raise SystemExit(f"python3 -m soilbag ensemble: {out} holds no ensemble (no {STATE_FILE})")
-    # read only: the ensemble may be running and saving its restart points meanwhile
     try:
         data = json.loads(path.read_text())
     except ValueError as e:
         raise SystemExit(f"python3 -m soilbag ensemble: {path}: not readable as JSON ({e})")
-    options = {"seeds": a.seeds, "np": a.np, "run_args": a.run_args}
-    if data.get("options") != options:
+    opt = data.get("options", {})
+    if opt.get("np") != np_ or opt.get("run_args") != run_args or (seeds is not None and opt.get("seeds") != seeds):
+        want = {"np": np_, "run_args": run_args, **({"seeds": seeds} if seeds is not None else {})}
         raise SystemExit(f"python3 -m soilbag ensemble: {out} holds an ensemble started with other options "
-                         f"({data.get('options')}): give the same options")
-    state = RunState(None, data)
-    done = [s for s in a.seeds if str(s) in data.get("seeds", {}) and (out / f"seed_{s}" / "summary.json").exists()]
-    if len(done) < 2:
-        raise SystemExit(f"python3 -m soilbag ensemble: {out}: {len(done)} seed(s) finished so far; an interval needs 2")
-    write_results(out, a, argv, done, state, 0.0)
+                         f"({opt}; these: {want}): give the same options")
+    wall = data.get("seeds", {})
+    done = {int(k): out / f"seed_{k}" for k in wall if (out / f"seed_{k}" / "summary.json").exists()}
+    return done, list(opt.get("seeds", [])), wall
+
+
+def results_so_far(out: Path, a, argv: list[str]) -> int:
+    """--results-so-far: the results over the seeds an ensemble with these options has
+    finished (its restart points), and with --merge those of other ensemble folders of
+    the same ranks and main-job options (one ensemble run in parallel pieces), without
+    running anything."""
+    folders, planned, wall = finished_seeds(out, a.np, a.run_args, a.seeds)
+    for other in a.merge:
+        more, more_planned, more_wall = finished_seeds(other.resolve(), a.np, a.run_args)
+        both = sorted(set(more) & set(folders))
+        if both:
+            raise SystemExit(f"python3 -m soilbag ensemble: --merge {other}: seed(s) {', '.join(map(str, both))} "
+                             f"are also finished in {out}: each seed once")
+        folders.update(more)
+        planned = sorted(set(planned) | set(more_planned))
+        wall = {**wall, **more_wall}
+    if len(folders) < 2:
+        raise SystemExit(f"python3 -m soilbag ensemble: {out}: {len(folders)} seed(s) finished so far; an interval "
+                         "needs 2")
+    write_results(out, a, argv, folders, planned, wall, 0.0)
     return 0
 
 
@@ -237,6 +261,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fresh", action="store_true", help="start again: ignore the restart points in --out")
     p.add_argument("--results-so-far", action="store_true",
                    help="run nothing: write the results over the seeds finished so far (marked partial)")
+    p.add_argument("--merge", type=Path, nargs="+", default=[], metavar="FOLDER",
+                   help="with --results-so-far: also the finished seeds of these ensemble folders (the same --np and "
+                        "main-job options, other seeds: one ensemble run in parallel pieces)")
     p.add_argument("--publish", action="store_true",
                    help="also write the results to postproc/soilbag/data/ensemble.json (which the main job's report "
                         "sets every run beside) and docs/ensemble_results.json (make ensemble does)")
@@ -251,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     bad = [x for x in a.run_args if x in ("--seed", "--tries", "--out", "--np")]
     if bad:
         p.error(f"{bad[0]} is the ensemble's own (give --seeds / --out / --np to the ensemble)")
+    if a.merge and not a.results_so_far:
+        p.error("--merge needs --results-so-far (it combines finished seeds; it runs nothing)")
     if a.results_so_far:
         return results_so_far(a.out.resolve(), a, argv)
     check_build(p, a.build)
