@@ -53,3 +53,22 @@ def test_the_report_quotes_the_study_run_of_the_same_settings(tmp_path, monkeypa
     assert "| residual strain | 8.00 | 5.00 | no |" in text          # above max(2 %, 5 %)
     text = "\n".join(accuracy_section({**variables, "eq_stages": "8"}))
     assert "has no run at these settings (force ratio 0.0001, 8 load increments" in text
+
+
+def test_a_setting_with_twins_is_quoted_by_the_mean_of_its_twins(tmp_path, monkeypatch):
+    settings = {"eq_ratio": 1e-4, "eq_stages": 4, "eq_max": 1.0, "rate": 24000.0, "alpha": 0.3, "servo_alpha": 0.5}
+    errs = {"eps_peak": 0.05, "eps_res": 0.05, "T_peak": 0.05, "W": 0.05, "dyy": 0.05, "dxx": 0.05}
+    study = {"goal": 0.02, "noise_floor": {k: 0.01 for k in errs}, "limit_floor": {k: 0.06 for k in errs},
+             "reference": {"settings": {"eq_ratio": 1e-5, "eq_stages": 16}},
+             "runs": {"qs_default": {"group": "noise", "np": 1, "settings": settings,
+                                     "errors_by_kind": {k: 0.2 for k in errs}},
+                      "qs_default, mean of 3 twins": {"group": "setting", "np": 1, "settings": settings,
+                                                      "errors_by_kind": errs}}}
+    path = tmp_path / "quasistatic.json"
+    path.write_text(json.dumps(study))
+    monkeypatch.setattr("soilbag.presentation.report.QUASISTATIC_FILE", path)
+    text = "\n".join(accuracy_section({"eq_ratio": "1e-4", "eq_stages": "4", "eq_max": "1", "rate": "24000",
+                                       "alpha": "0.3", "servo_alpha": "0.5"}))
+    assert "run `qs_default, mean of 3 twins`" in text
+    # the limit is the larger floor (6 %), not the twins' alone (1 %)
+    assert "| peak strain | 5.00 | 6.00 | yes |" in text

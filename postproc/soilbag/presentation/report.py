@@ -252,15 +252,18 @@ def quasistatic_accuracy(variables: dict, path: Path | None = None, scene=None) 
     if not match:
         return lines + [f"The quasi-static study has no run at these settings ({settings}); see docs/quasistatic.md "
                         "for the settings it measured.", ""]
-    name, r = match[0]
-    noise = study.get("noise_floor", {})
+    # a setting with twins: the mean of its twins (group "setting") rather than one draw of it
+    name, r = sorted(match, key=lambda m: m[1]["group"] != "setting")[0]
+    noise = study.get("limit_floor", study.get("noise_floor", {}))
     goal = study.get("goal", 0.02)
     labels = {"eps_peak": "peak strain", "eps_res": "residual strain", "T_peak": "tension at the peaks",
               "W": "work per cycle", "dyy": "Eq. 4 difference yy (points)", "dxx": "Eq. 4 difference xx (points)"}
     ref = study["reference"]["settings"]
     lines += [f"These settings ({settings}) are the quasi-static study's run `{name}` (docs/quasistatic.md). Its errors "
-              f"against the study's reference (force ratio {ref.get('eq_ratio'):g}, {ref.get('eq_stages')} increments) "
-              "over the three cycles, by output, beside the round-off noise floor at the study's default:",
+              f"against the study's converged value (the mean of its finest runs, down to a force ratio of "
+              f"{ref.get('eq_ratio'):g} and {ref.get('eq_stages')} increments) "
+              "over the three cycles, by output, beside the study's noise floor (the larger of its round-off twins' and "
+              "the scatter of all its equilibrium-controlled runs):",
               "", "| output | error [%] | noise floor [%] | within 2 % or the noise floor |", "|---|---|---|---|"]
     for k, label in labels.items():
         e = r["errors_by_kind"].get(k, float("nan"))
