@@ -41,6 +41,7 @@ void add_interaction(StressSums &s, StraddleRule rule, InteractionType type, con
       if (in.a && in.b) { add_outer(s.v + StressSums::kS, 1.0, d, f); weight = 1.0; }
       break;
     case StraddleRule::kParticle:
+    case StraddleRule::kParticleHalves:
       if (in.a) {
         const double ha[3] = {xa[0] - xc[0], xa[1] - xc[1], xa[2] - xc[2]};
         add_outer(s.v + StressSums::kS, 1.0, ha, f);

@@ -19,6 +19,14 @@
 // centre of p to contact c, F^{c,p} the force on p, n the porosity of the domain.
 // Per interaction that is [A inside] (x_A - x_c) (x) f + [B inside] (x_c - x_B) (x) f,
 // which sums to d (x) f when both are inside.
+//
+// Rule kParticleHalves ("particles"): the same half-branches with the plain 1/V,
+// and (in the fix) over every contact of a particle of the group, also those with
+// particles outside the group.  A domain that holds all of a body's particles then
+// gives its exact Love-Weber volume average: soil-soil contacts d (x) f, contacts with
+// the surroundings (bag, walls) the half-branch from the soil centre to the contact
+// point; in static equilibrium that is (1/V) sum over the boundary contacts of
+// -x_c (x) f_c (f on the body, compression positive).
 #ifndef SOILBAG_CORE_LOVE_WEBER_H
 #define SOILBAG_CORE_LOVE_WEBER_H
 
@@ -33,6 +41,7 @@ enum class StraddleRule {
   kContactPoint,  ///< the contact point (bond: its centre) is inside (default)
   kBothCentres,   ///< both centres are inside (wall: centre and contact point)
   kParticle,      ///< PFC: the half-branch of every particle whose centre is inside, porosity-corrected
+  kParticleHalves,  ///< the half-branch of every particle whose centre is inside, plain 1/V
 };
 
 /// What an interaction is (mirrors soilbag::InteractionKind; the core has no engine headers).
@@ -89,7 +98,8 @@ struct Sample {
 };
 
 /// Stress of the sums with domain volume V (> 0).  Rule kParticle replaces 1/V by
-/// (1-n)/sum V_p with 1-n = solid volume / V (zero when no centre is inside).
+/// (1-n)/sum V_p with 1-n = solid volume / V (zero when no centre is inside);
+/// kParticleHalves keeps 1/V.
 Sample normalise(const StressSums &s, double volume, StraddleRule rule);
 
 /// Running mean of samples.

@@ -114,12 +114,13 @@ FixStressRegion::FixStressRegion(LAMMPS *lmp, int narg, char **arg)
   while (iarg < narg) {
     const char *key = arg[iarg];
     if (!std::strcmp(key, "rule")) {
-      args.need(iarg, narg, 1, key, "'contact', 'centres' or 'pfc'");
+      args.need(iarg, narg, 1, key, "'contact', 'centres', 'pfc' or 'particles'");
       const char *v = arg[iarg + 1];
       if (!std::strcmp(v, "contact")) rule_ = core::StraddleRule::kContactPoint;
       else if (!std::strcmp(v, "centres")) rule_ = core::StraddleRule::kBothCentres;
       else if (!std::strcmp(v, "pfc")) rule_ = core::StraddleRule::kParticle;
-      else fail(std::string("keyword 'rule' needs 'contact', 'centres' or 'pfc', got '") + v + "'");
+      else if (!std::strcmp(v, "particles")) rule_ = core::StraddleRule::kParticleHalves;
+      else fail(std::string("keyword 'rule' needs 'contact', 'centres', 'pfc' or 'particles', got '") + v + "'");
       iarg += 2;
     } else if (!std::strcmp(key, "average")) {
       args.need(iarg, narg, 2, key, "Nevery Nrepeat");
@@ -510,17 +511,22 @@ void FixStressRegion::sample() {
   double **x = atom->x;
   const double *radius = atom->radius;
   const int *mask = atom->mask;
+  // Rule particles also counts contacts with particles outside the group: those
+  // get the near bits (so the pair pass visits their neighbour lists; the margin
+  // then covers their radii too) but never an inside bit (particle_pass skips them).
+  const bool any_partner = rule_ == core::StraddleRule::kParticleHalves;
   double rmax = 0.0;
   for (int i = 0; i < nall; ++i)
-    if (mask[i] & groupbit) rmax = std::max(rmax, radius[i]);
+    if (any_partner || (mask[i] & groupbit)) rmax = std::max(rmax, radius[i]);
   const double m = 2.0 * rmax * std::max(1.0, soilbag::contact_distance_factor(lmp));
   for (int i = 0; i < nall; ++i) {
     std::uint64_t bits = 0, close = 0;
-    if (mask[i] & groupbit) {
+    const bool member = mask[i] & groupbit;
+    if (member || any_partner) {
       for (int k = 0; k < nd; ++k) {
         if (!near_domain(domains_[k], x[i], m)) continue;
         close |= std::uint64_t(1) << k;
-        if (point_in(domains_[k], x[i])) bits |= std::uint64_t(1) << k;
+        if (member && point_in(domains_[k], x[i])) bits |= std::uint64_t(1) << k;
       }
     }
     inside_[i] = bits;
@@ -583,7 +589,13 @@ void FixStressRegion::add_pair_contact(int i, int j, double fx, double fy, doubl
   // owning the atom of lower tag counts it.
   if (j >= nlocal && !force->newton_pair && atom->tag[i] > atom->tag[j]) return;
   const int *mask = atom->mask;
-  if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) return;
+  // rule particles: a contact of a group particle with any other (its inside bits
+  // are zero: only the group particle's half-branch counts); else both in the group
+  if (rule_ == core::StraddleRule::kParticleHalves) {
+    if (!(mask[i] & groupbit) && !(mask[j] & groupbit)) return;
+  } else if (!(mask[i] & groupbit) || !(mask[j] & groupbit)) {
+    return;
+  }
   // domains that may count it: a centre inside, or (contact point within r_i
   // of x_i) x_i near the domain
   const bool need_c = rule_ == core::StraddleRule::kContactPoint;
@@ -631,9 +643,14 @@ void FixStressRegion::source_pass() {
           type = core::InteractionType::kContact;
           break;
       }
-      if (!(mask[it.a] & groupbit)) return;
       const bool b_atom = it.b >= 0 && it.b < nall;
-      if (b_atom && !(mask[it.b] & groupbit)) return;
+      if (rule_ == core::StraddleRule::kParticleHalves) {
+        // any interaction of a group particle (the other end's inside bits are zero)
+        if (!(mask[it.a] & groupbit) && !(b_atom && (mask[it.b] & groupbit))) return;
+      } else {
+        if (!(mask[it.a] & groupbit)) return;
+        if (b_atom && !(mask[it.b] & groupbit)) return;
+      }
       for (size_t k = 0; k < domains_.size(); ++k) {
         Domain &dom = domains_[k];
         core::Membership m;
@@ -654,6 +671,7 @@ void FixStressRegion::particle_pass() {
   const int dim = domain->dimension;
   double **x = atom->x;
   const double *radius = atom->radius;
+  const int *mask = atom->mask;
   const std::uint64_t *inside = inside_.data(), *near = near_.data();
   for (size_t k = 0; k < domains_.size(); ++k) {
     Domain &d = domains_[k];
@@ -662,7 +680,8 @@ void FixStressRegion::particle_pass() {
     const double hi0 = d.bb_hi[0], hi1 = d.bb_hi[1], hi2 = d.bb_hi[2];
     const double s0 = d.shift[0], s1 = d.shift[1], s2 = d.shift[2];
     for (int i = 0; i < nlocal; ++i) {
-      if (!((near[i] >> k) & 1u)) continue;  // (not in the group, or too far)
+      if (!((near[i] >> k) & 1u)) continue;  // (too far, or not in the group: below)
+      if (!(mask[i] & groupbit)) continue;    // (rule particles: near bits of other atoms too)
       const double *p = x[i];
       const double xi[3] = {p[0] - s0, p[1] - s1, p[2] - s2};  // region frame
       const double r = radius[i];

@@ -187,6 +187,70 @@ def test_straddling_rules_give_hand_values(tmp_path, ranks, rule):
               f"Pa, {values['contacts']} contacts (hand values met to 1e-12)")
 
 
+# --- rule particles: contacts with particles outside the group and walls ---------------
+
+def test_particles_rule_gives_the_boundary_sum_in_equilibrium(tmp_path, engine, ranks):
+    """stress_particles.in: a column of soil disks on a plate under a non-group disk and
+    a row of soil disks between two non-group disks, every force kn delta, every soil
+    disk in equilibrium.  The independent answer is the boundary sum of statics,
+    sigma V = -sum over the forces from outside the soil of x_c (x) f_c (the plate's
+    at y = 0, the non-group disks' at their contact points), by hand; for the domain
+    `right` (R3, R4: not a closed body) the half-branches by hand."""
+    delta, r = 1e-4, R
+    s = 2 * r - delta
+    F = KN * delta
+    spec = write_spec(tmp_path, ["all", "right"])
+    alone = write_spec(tmp_path, ["right"], fix="s2", file="stress2.txt", name="spec2.in")
+    spec.write_text(spec.read_text() + alone.read_text())
+    run("stress_particles.in", tmp_path, np=ranks, engine=engine, delta=delta, spec=spec, every=1)
+    out = read_spec(tmp_path / "stress.txt")
+    # fix s2 (right alone: the pair pass over the atoms near it only) gives the same to the bit
+    out2 = read_spec(tmp_path / "stress2.txt")
+    for c in COLUMNS_2D:
+        assert out2[f"right_{c}"][-1] == out[f"right_{c}"][-1], c
+    # boundary forces on the soil: plate (0.03, 0) up, top disk at y_top down;
+    # the row's end disks at x_l (push +x) and x_r (push -x)
+    y3 = r - delta + 2 * s
+    boundary = [((0.03, 0.0), (0.0, F)), ((0.03, y3 + r - delta / 2), (0.0, -F)),
+                ((0.065 + r - delta / 2, 0.05), (F, 0.0)), ((0.065 + 5 * s - (r - delta / 2), 0.05), (-F, 0.0))]
+    S = -sum(np.outer(xc, fc) for xc, fc in boundary)
+    V = 0.2 * 0.1
+    g = lambda c: out[f"all_{c}"][-1]  # noqa: E731
+    got = np.array([[g("sxx"), g("sxy") + g("wxy")], [g("sxy") - g("wxy"), g("syy")]])
+    print(f"{engine} np{ranks} all: sxx {g('sxx'):.9g} syy {g('syy'):.9g} Pa; boundary sum {S[0, 0] / V:.9g} "
+          f"{S[1, 1] / V:.9g} Pa")
+    assert rel(got, S / V) < 1e-12
+    # the lengths between the outer contact points: row 4 s, column y3 + r - delta/2
+    assert g("sxx") == pytest.approx(F * 4 * s / V, rel=1e-12)
+    assert g("syy") == pytest.approx(F * (y3 + r - delta / 2) / V, rel=1e-12)
+    # 3 + 4 soil disks; contacts: column 2 inner + plate + top, row 3 inner + 2 ends
+    assert (g("particles"), g("contacts"), g("bonds")) == (7, 9, 0)
+    assert g("Z") == pytest.approx(14 / 7, rel=1e-14)  # every soil disk has two contacts
+    assert g("V") == pytest.approx(V, rel=1e-14)
+    # right: R3 (x = 0.065 + 3 s) and R4: R3-R4 fully, R3's half-branch towards R2 and
+    # R4's towards the end disk: F (s + 2 (r - delta/2)) = 2 s F
+    h = lambda c: out[f"right_{c}"][-1]  # noqa: E731
+    Vr = 0.09 * 0.1
+    assert h("sxx") == pytest.approx(2 * s * F / Vr, rel=1e-12)
+    assert abs(h("syy")) < 1e-12 * h("sxx") and abs(h("sxy")) < 1e-12 * h("sxx")
+    assert (h("particles"), h("contacts")) == (2, 3)
+
+
+def test_particles_rule_differs_from_centres_by_the_outside_contacts(tmp_path):
+    """The same scene under rule centres: the soil's contacts with the non-group disks
+    are not counted (both centres must be in the group), the plate's are: the
+    difference is exactly the half-branches to the three non-group disks."""
+    delta, r = 1e-4, R
+    s, F = 2 * r - delta, KN * delta
+    spec = write_spec(tmp_path, ["all", "right"])
+    run("stress_particles.in", tmp_path, np=1, delta=delta, spec=spec, every=1, rule="centres")
+    out = read_spec(tmp_path / "stress.txt")
+    V = 0.2 * 0.1
+    assert out["all_sxx"][-1] == pytest.approx(F * 3 * s / V, rel=1e-12)
+    assert out["all_syy"][-1] == pytest.approx(F * (r - delta + 2 * s) / V, rel=1e-12)
+    assert out["all_contacts"][-1] == 6
+
+
 # --- whole packing against compute stress/atom --------------------------------------
 
 @pytest.mark.parametrize("rule", ["centres", "contact"])

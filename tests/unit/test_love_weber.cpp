@@ -142,6 +142,42 @@ TEST(LoveWeber, ParticleRuleIsPorosityCorrected) {
   EXPECT_EQ(normalise(e, V, StraddleRule::kParticle).sigma[0], 0.0);
 }
 
+TEST(LoveWeber, ParticlesRuleIsHalfBranchesOverPlainVolume) {
+  // Three disks in a row, x = 0, 1.9, 3.8 (r = 1, overlap 0.1), pressed by 5 N at each
+  // contact; only the first two are "inside" (the third stands for a bag particle,
+  // outside the group).  By hand: the inner contact gives d f = 1.9 * 5, the one with
+  // the outsider the inside particle's half-branch (r - delta/2) f = 0.95 * 5.
+  const double x0[3] = {0, 0, 0}, x1[3] = {1.9, 0, 0}, x2[3] = {3.8, 0, 0};
+  const double c01[3] = {0.95, 0, 0}, c12[3] = {2.85, 0, 0};
+  const double f01[3] = {-5, 0, 0}, f12[3] = {-5, 0, 0};  // on A (the left one) from B
+  StressSums s;
+  add_interaction(s, StraddleRule::kParticleHalves, InteractionType::kContact, {true, true, true}, x0, x1, c01, f01);
+  add_interaction(s, StraddleRule::kParticleHalves, InteractionType::kContact, {true, false, true}, x1, x2, c12, f12);
+  add_particle(s, 0.8, 0.8, true);
+  add_particle(s, 0.8, 0.4, true);   // part of it outside: no porosity correction in this rule
+  const double V = 2.5;
+  const Sample smp = normalise(s, V, StraddleRule::kParticleHalves);
+  EXPECT_NEAR(smp.sigma[0], (1.9 * 5.0 + 0.95 * 5.0) / V, 1e-14);
+  EXPECT_EQ(smp.sigma[1], 0.0);
+  EXPECT_EQ(smp.sigma[4], 0.0);
+  EXPECT_DOUBLE_EQ(smp.contacts, 2.0);
+  EXPECT_DOUBLE_EQ(smp.particles, 2.0);
+  EXPECT_DOUBLE_EQ(smp.coordination, 3.0 / 2.0);  // ends at inside centres: 2 + 1
+  EXPECT_NEAR(smp.solid_fraction, 1.2 / V, 1e-15);
+  // the sums are those of rule pfc (only the normalisation differs)
+  StressSums p;
+  add_interaction(p, StraddleRule::kParticle, InteractionType::kContact, {true, true, true}, x0, x1, c01, f01);
+  add_interaction(p, StraddleRule::kParticle, InteractionType::kContact, {true, false, true}, x1, x2, c12, f12);
+  for (int k = 0; k < StressSums::kParticles; ++k) EXPECT_EQ(p.v[k], s.v[k]) << k;
+  // equilibrium: particle 0 is held by the wall at x = -0.95 (5 N to the right), so both
+  // inside particles carry no net force; the average is then the boundary sum
+  // -(1/V) sum x_c (x) f_c over the forces from outside (wall at -0.95: +5; outsider at 2.85: -5)
+  const double xw[3] = {-0.95, 0, 0}, fw[3] = {5, 0, 0};
+  add_interaction(s, StraddleRule::kParticleHalves, InteractionType::kWallContact, {true, false, true}, x0, xw, xw, fw);
+  const double boundary = -(-0.95 * 5.0 + 2.85 * -5.0);
+  EXPECT_NEAR(normalise(s, V, StraddleRule::kParticleHalves).sigma[0], boundary / V, 1e-14);
+}
+
 TEST(LoveWeber, WallContactUsesTheHalfBranchToTheContactPoint) {
   // Particle at y = 0.01 (r = 0.01) on a floor y = 0, pushed up by 5 N: compression 0.01 * 5 / V.
   const double xa[3] = {0.2, 0.0099, 0}, xw[3] = {0.2, 0.0, 0}, f[3] = {0.3, 5.0, 0};
