@@ -86,6 +86,7 @@ CASES = [
       eq_max="inf"),
     c("cyclic eq_stages 1.5", CYC, must("soilbag_cyclic", "eq_stages", "1.5", "an integer >= 1"), scene=True,
       eq_stages=1.5),
+    c("cyclic strips 2", CYC, must("soilbag_cyclic", "strips", "2", "one of 0, 1"), scene=True, strips=2),
     c("cyclic dt negative", CYC, must("soilbag_cyclic", "dt", "-1e-6", "a finite number >= 0"), scene=True, dt="-1e-6"),
     # the includes' variables (decks/lib: materials, plates), checked where the deck includes them
     # (after reading the data file; the cyclic test's after its restart file)

@@ -460,3 +460,153 @@ def displacements(run: Run, k: int, ref: int = 0) -> tuple[np.ndarray, ...]:
     _, a1, _ = run.snapshot(k)
     soil = a0["type"] == 2
     return a0["x"][soil], a0["y"][soil], (a1["x"] - a0["x"])[soil], (a1["y"] - a0["y"])[soil]
+
+
+# --- Eq. 4 against the whole wrapped soil and larger domains (issue 13, item 5) ---------------
+# decks/soilbag_cyclic writes the whole soil's Love-Weber average (fix stress/region rule
+# particles over the soil's area) as sxx_S, syy_S of cyclic.txt and, with strips 1, central strips
+# spanning the soil's height in soil_strips.txt.  Which of the measures agrees with Eq. 4 tells
+# whether the small domains' disagreement is their sampling or the formula.
+
+STRIP_FILE = "soil_strips.txt"
+# The whole soil's round-off scatter of the Eq. 4 differences (the largest |d(run) - d(twin)|
+# over the peaks and both components of two runs that differ by round-off): see SOIL_NOISE_SOURCE.
+SOIL_NOISE = 0.03
+SOIL_NOISE_SOURCE = "to be measured"
+
+
+def read_strips(folder: str | Path) -> dict[str, np.ndarray] | None:
+    """The strips' table of a run (decks/soilbag_cyclic, strips 1), None when the run has none."""
+    path = Path(folder) / STRIP_FILE
+    if not path.exists() or path.read_text().strip().count("\n") < 1:
+        return None
+    return read_table(path)
+
+
+@dataclass
+class Measure:
+    """One measured stress of the wrapped soil at a peak (window mean)."""
+    name: str          # "domains" (mean of the three circles), "middle", "strip1".., "soil"
+    label: str         # words for the report
+    size: float        # m: the circle's radius or the strip's width; nan for the whole soil
+    sxx: float
+    syy: float
+
+
+@dataclass
+class SoilStressAtPeak:
+    cycle: int
+    sigma_plate: float
+    sxx_eq4: float
+    syy_eq4: float
+    measures: list[Measure]
+
+    def get(self, name: str) -> Measure | None:
+        return next((m for m in self.measures if m.name == name), None)
+
+    def diff(self, m: Measure) -> tuple[float, float]:
+        """(dxx, dyy): measured / Eq. 4 - 1."""
+        return m.sxx / self.sxx_eq4 - 1, m.syy / self.syy_eq4 - 1
+
+
+def _window_mean(values: np.ndarray, i: int, window: int) -> float:
+    """Mean over the rows i - window .. i + window, leaving out NaN (rows another table lacks)."""
+    n = len(values)
+    w = values[max(0, i - window):min(n, i + window + 1)]
+    w = w[~np.isnan(w)]
+    return float(np.mean(w)) if len(w) else math.nan
+
+
+def soil_stresses_at_peaks(run: Run, window: int = 2, strips: dict[str, np.ndarray] | None = None,
+                           r_dom: float | None = None) -> list[SoilStressAtPeak]:
+    """Eq. 4 against every measure of the wrapped soil at each peak, all averaged over the
+    `window` output rows either side of it (as stresses_at_peaks): the mean of the three
+    domains, the middle domain (radius `r_dom`, default the run's recorded r_dom, nan if
+    none), the strips (`strips`, default read from the run's folder; rows matched by step)
+    and the whole soil (columns sxx_S, syy_S; left out for runs without them)."""
+    sxx_c, syy_c = eq4_stress(run)
+    sxx_m, syy_m = run.domain_stress("mean")
+    sxx_M, syy_M = run.domain_stress("M")
+    if r_dom is None:
+        r_dom = float(run.variables.get("r_dom", math.nan))
+    if strips is None:
+        strips = read_strips(run.folder)
+    steps = run["step[-]"]
+    cols = []  # (name, label, width, sxx series, syy series) of the strips, on cyclic.txt's rows
+    if strips is not None:
+        rows = np.searchsorted(strips["step[-]"], steps)
+        ok = (rows < len(strips["step[-]"]))
+        ok[ok] &= strips["step[-]"][rows[ok]] == steps[ok]
+        k = 1
+        while f"W{k}[m]" in strips:
+            def on_rows(key: str) -> np.ndarray:
+                out = np.full(len(steps), math.nan)
+                out[ok] = strips[key][rows[ok]]
+                return out
+            w = float(strips[f"W{k}[m]"][0])
+            cols.append((f"strip{k}", f"strip {1e3 * w:.0f} mm wide", w, on_rows(f"sxx_W{k}[Pa]"),
+                         on_rows(f"syy_W{k}[Pa]")))
+            k += 1
+    whole = "sxx_S[Pa]" in run.data
+    out = []
+    for i in run.peaks():
+        wm = lambda a: _window_mean(a, i, window)  # noqa: E731
+        ms = [Measure("domains", "three domains (mean)", r_dom, wm(sxx_m), wm(syy_m)),
+              Measure("middle", "middle domain", r_dom, wm(sxx_M), wm(syy_M))]
+        ms += [Measure(name, label, w, wm(sx), wm(sy)) for name, label, w, sx, sy in cols]
+        if whole:
+            ms.append(Measure("soil", "whole soil", math.nan, wm(run["sxx_S[Pa]"]), wm(run["syy_S[Pa]"])))
+        out.append(SoilStressAtPeak(int(run.cycle[i]), float(run.stress[i]), wm(sxx_c), wm(syy_c), ms))
+    return out
+
+
+@dataclass
+class Eq4Verdict:
+    kind: str          # "sampling", "physics", "not decided" or "not measured"
+    sentence: str
+
+
+def eq4_verdict(rows: list[SoilStressAtPeak], noise_soil: float, noise_domains: tuple[float, float]) -> Eq4Verdict:
+    """Whether Eq. 4's disagreement with the small domains is the domains' sampling or physics.
+
+    physics:     the whole soil also differs from Eq. 4 by more than `noise_soil` (its
+                 round-off scatter, as a fraction) in sxx or syy at some peak;
+    sampling:    the whole soil agrees with Eq. 4 within `noise_soil` at every peak, and the
+                 measures converge towards it: the widest strip (or, without strips, nothing
+                 to converge) is closer to the whole soil than the middle domain in both
+                 components at every peak;
+    not decided: the whole soil agrees but the sizes do not converge towards it.
+    `noise_domains` (dxx, dyy) is the small domains' scatter, quoted to say whether their own
+    difference from Eq. 4 is beyond it."""
+    if not rows or rows[0].get("soil") is None:
+        return Eq4Verdict("not measured", "The run has no whole-soil average (a deck before issue 13): no verdict "
+                                          "on Eq. 4's disagreement.")
+    worst = max(max(abs(d) for d in r.diff(r.get("soil"))) for r in rows)
+    small = max(max(abs(r.diff(r.get("domains"))[0]) - noise_domains[0],
+                    abs(r.diff(r.get("domains"))[1]) - noise_domains[1]) for r in rows)
+    beyond = ("beyond their round-off scatter" if small > 0 else
+              "within their round-off scatter")
+    lead = (f"the three small domains differ from Eq. 4 by up to "
+            f"{100 * max(max(abs(d) for d in r.diff(r.get('domains'))) for r in rows):.0f} % ({beyond} of "
+            f"{100 * noise_domains[0]:.0f} points in sxx, {100 * noise_domains[1]:.0f} in syy)")
+    if worst > noise_soil:
+        return Eq4Verdict("physics", f"Physics: {lead}, and the whole wrapped soil's exact average also differs by up "
+                                     f"to {100 * worst:.0f} %, beyond its scatter of {100 * noise_soil:.0f} %: Eq. 4 "
+                                     "itself does not give the soil's mean stress.")
+    strips = [m for m in rows[0].measures if m.name.startswith("strip")]
+    if not strips:
+        return Eq4Verdict("sampling", f"Sampling: {lead}; the whole wrapped soil's exact average agrees with Eq. 4 "
+                                      f"within {100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %); no larger "
+                                      "domains were measured (strips 0).")
+    widest = max(strips, key=lambda m: m.size).name
+    converge = all(abs(getattr(r.get(widest), c) - getattr(r.get("soil"), c)) <=
+                   abs(getattr(r.get("middle"), c) - getattr(r.get("soil"), c))
+                   for r in rows for c in ("sxx", "syy"))
+    if converge:
+        return Eq4Verdict("sampling", f"Sampling: {lead}, but the whole wrapped soil's exact average agrees with "
+                                      f"Eq. 4 within {100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %) and the "
+                                      "larger domains come closer to it: the small domains' difference is where and "
+                                      "how much soil they sample, not Eq. 4.")
+    return Eq4Verdict("not decided", f"Not decided: {lead}; the whole wrapped soil agrees with Eq. 4 within "
+                                     f"{100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %), but the larger domains "
+                                     "do not come closer to it than the middle domain at every peak.")

@@ -11,6 +11,7 @@ import json
 import math
 
 from . import cyclic as an
+from ..model.calibration import ACCURACY_FILE
 from .prep import PrepSummary
 
 FORMAT = "soilbag summary 1"
@@ -67,6 +68,21 @@ def stress_rows(run: an.Run) -> list[dict]:
              "sxx_middle[Pa]": _f(s.sxx_mid)} for s in an.stresses_at_peaks(run)]
 
 
+def soil_stress_rows(run: an.Run) -> dict:
+    """Eq. 4 at each peak against every measure of the wrapped soil (an.soil_stresses_at_peaks)
+    and the verdict (an.eq4_verdict; the small domains' scatter from the accuracy study)."""
+    rows = an.soil_stresses_at_peaks(run)
+    noise = json.loads(ACCURACY_FILE.read_text()).get("noise_floor", {}) if ACCURACY_FILE.exists() else {}
+    nd = (float(noise.get("dxx", math.nan)), float(noise.get("dyy", math.nan)))
+    v = an.eq4_verdict(rows, an.SOIL_NOISE, nd)
+    return {"verdict": v.kind, "sentence": v.sentence, "noise_soil[-]": an.SOIL_NOISE,
+            "peaks": [{"cycle[-]": r.cycle, "sigma_plate[Pa]": _f(r.sigma_plate), "sxx_eq4[Pa]": _f(r.sxx_eq4),
+                       "syy_eq4[Pa]": _f(r.syy_eq4),
+                       "measures": [{"name": m.name, "size[m]": _f(m.size), "sxx[Pa]": _f(m.sxx), "syy[Pa]": _f(m.syy),
+                                     "dxx[-]": _f(r.diff(m)[0]), "dyy[-]": _f(r.diff(m)[1])} for m in r.measures]}
+                      for r in rows]}
+
+
 def leak_summary(leaks: an.Leaks | None) -> dict:
     if leaks is None:
         return {"recorded": False}
@@ -85,6 +101,7 @@ def run_summary(run: an.Run) -> dict:
             "peak_target[N/m]": run.peak_target, "variables": run.variables,
             "variables_recorded": run.record is not None,
             "cycles": cycle_rows(run), "tension_at_peaks": tension_rows(run), "eq4_at_peaks": stress_rows(run),
+            "eq4_soil_at_peaks": soil_stress_rows(run),
             "leaks": leak_summary(run.leaks)}
 
 

@@ -409,6 +409,7 @@ def write_report(path: Path, runs: dict[str, an.Run], figs: dict[str, Path], str
     for s in an.stresses_at_peaks(run):
         lines.append(f"| {s.cycle} | {s.sigma_plate / 1e3:.1f} | {s.syy_calc / 1e3:.1f} | {s.syy_meas / 1e3:.1f} "
                      f"| {_pct(s.dyy)} | {s.sxx_calc / 1e3:.1f} | {s.sxx_meas / 1e3:.1f} | {_pct(s.dxx)} |")
+    lines += soil_stress_section(run)
     note = strength_applies(runs, scene)
     if strength is not None:
         lines += ["", "## Predicted strength at the load peaks", "",
@@ -464,3 +465,39 @@ def prep_report(path: Path, prep, scene, made_by: str = "") -> Path:
               prep.table()]
     path.write_text("\n".join(lines))
     return path
+
+
+def soil_stress_section(run: an.Run, path: Path = ACCURACY_FILE) -> list[str]:
+    """Eq. 4 at each peak against the three domains, the middle one, the central strips and
+    the whole wrapped soil (issue 13, item 5), with the verdict: the small domains' sampling
+    or physics.  The small domains' round-off scatter from the accuracy study (docs/accuracy.md),
+    the whole soil's from an.SOIL_NOISE."""
+    rows = an.soil_stresses_at_peaks(run)
+    if not rows:
+        return []
+    lines = ["", "## Eq. 4 against the whole wrapped soil and larger domains", ""]
+    if rows[0].get("soil") is None:
+        return lines + ["Not measured: this run's cyclic.txt has no whole-soil average (sxx_S, syy_S: "
+                        "decks/soilbag_cyclic since issue 13)."]
+    noise = json.loads(path.read_text()).get("noise_floor", {}) if path.exists() else {}
+    nd = (float(noise.get("dxx", math.nan)), float(noise.get("dyy", math.nan)))
+    verdict = an.eq4_verdict(rows, an.SOIL_NOISE, nd)
+    lines += ["Measured / Eq. 4 - 1 at each peak (window means of 5 outputs, as above). The whole soil is the exact "
+              "Love-Weber average over every soil disk (fix stress/region rule particles: the half-branches to the "
+              "bag included) over the soil's area A_S (the polygon through the bag particle centres less half a bag "
+              "particle's band); the strips are centred on x = 0 and span the soil's height (their area: width x "
+              "(gap - 2 d_bag)). The small domains' round-off scatter is "
+              f"{100 * nd[0]:.0f} points (sxx) and {100 * nd[1]:.0f} (syy) (docs/accuracy.md), the whole soil's "
+              f"{100 * an.SOIL_NOISE:.0f} % ({an.SOIL_NOISE_SOURCE}).", "",
+              "| cycle | plate [kPa] | measure | size [mm] | syy [kPa] | syy Eq. 4 [kPa] | diff | sxx [kPa] | "
+              "sxx Eq. 4 [kPa] | diff |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        for m in r.measures:
+            dxx, dyy = r.diff(m)
+            size = "-" if math.isnan(m.size) else (f"r = {1e3 * m.size:.0f}" if m.name in ("domains", "middle")
+                                                   else f"w = {1e3 * m.size:.0f}")
+            lines.append(f"| {r.cycle} | {r.sigma_plate / 1e3:.1f} | {m.label} | {size} | {m.syy / 1e3:.2f} | "
+                         f"{r.syy_eq4 / 1e3:.2f} | {_pct(dyy)} | {m.sxx / 1e3:.2f} | {r.sxx_eq4 / 1e3:.2f} | "
+                         f"{_pct(dxx)} |")
+    return lines + ["", f"**Verdict.** {verdict.sentence} One run is one draw: the verdict holds for this run's "
+                        "sample; judge it over an ensemble (docs/ensemble.md).", ""]
