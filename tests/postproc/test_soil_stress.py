@@ -101,3 +101,44 @@ def test_verdict_sampling_physics_and_not_decided():
     quiet = _peak(dom=(1100, 9000), mid=(1050, 9500), soil=(1000, 10000), strip=(1010, 9900))
     v = an.eq4_verdict([quiet], 0.03, noise)
     assert v.kind == "sampling" and "within their round-off scatter" in v.sentence
+
+
+def test_boundary_stress_of_a_row_between_two_bag_disks():
+    """Soil disks (type 2, r = 0.01) at x = 0.0199, 0.0398 between bag disks (type 1,
+    r = 0.005) at x = 0.005 - 0.0001 + ... : every overlap 1e-4, every force 100 N.  By hand:
+    the contact points lie r_soil - delta/2 from the soil centres towards the bag disks, so
+    sxx A = -(x_left (+100) + x_right (-100)) = 100 (x_right - x_left); the soil-soil contact
+    and a bag-bag contact do not count."""
+    d = 1e-4
+    xs1, xs2 = 0.0, 0.02 - d                  # soil centres
+    xb1, xb2 = xs1 - (0.015 - d), xs2 + (0.015 - d)   # bag centres (r 0.005)
+    xb3 = xb2 + (0.01 - d)                    # another bag disk touching the right one
+    atoms = {"x": np.array([xb1, xs1, xs2, xb2, xb3]), "y": np.zeros(5), "type": np.array([1, 2, 2, 1, 1]),
+             "radius": np.array([0.005, 0.01, 0.01, 0.005, 0.005])}
+    F = 100.0
+    # atom 1 of each entry: (bag, soil) with the force on the bag; (soil, soil); (soil, bag) on the soil;
+    # (bag, bag)
+    contacts = {"c_cpl[1]": np.array([xb1, xs1, xs2, xb2]), "c_cpl[2]": np.zeros(4),
+                "c_cpl[4]": np.array([xs1, xs2, xb2, xb3]), "c_cpl[5]": np.zeros(4),
+                "c_cpl[7]": np.array([-F, -F, -F, -F]), "c_cpl[8]": np.zeros(4)}
+    A = 0.003
+    sxx, syy, n = an.boundary_stress(contacts, atoms, A)
+    x_left, x_right = xs1 - (0.01 - d / 2), xs2 + (0.01 - d / 2)
+    assert n == 2
+    assert sxx == pytest.approx(F * (x_right - x_left) / A, rel=1e-12)
+    assert syy == 0.0
+    # the Love-Weber sum over the soil's half-branches gives the same (equilibrium)
+    lw = F * (xs2 - xs1) + F * (0.01 - d / 2) * 2
+    assert sxx == pytest.approx(lw / A, rel=1e-12)
+
+
+def test_statics_of_the_soil_shape(tmp_path):
+    """h = gap - 2 d_bag = 0.07 - 0.01 = 0.06 m, A = 0.03 m^2, T = 100 N/m, F = 8000 N/m:
+    sxx = 200/0.06, syy = 8200 * 0.06 / 0.03 = 16400 Pa (constant rows: the window mean is the value)."""
+    run = _run(tmp_path)
+    n = len(run.stress)
+    run.data.update({"gap[m]": np.full(n, 0.07), "A_S[m^2]": np.full(n, 0.03), "F_top[N/m]": np.full(n, 8000.0)})
+    (c, sxx, syy), = an.soil_statics_at_peaks(run)
+    assert c == 1
+    assert sxx == pytest.approx(200 / 0.06, rel=1e-13) and syy == pytest.approx(16400.0, rel=1e-13)
+    assert an.soil_statics_at_peaks(_run(tmp_path)) == []  # a run without A_S

@@ -590,9 +590,11 @@ def eq4_verdict(rows: list[SoilStressAtPeak], noise_soil: float, noise_domains: 
             f"{100 * max(max(abs(d) for d in r.diff(r.get('domains'))) for r in rows):.0f} % ({beyond} of "
             f"{100 * noise_domains[0]:.0f} points in sxx, {100 * noise_domains[1]:.0f} in syy)")
     if worst > noise_soil:
+        per = "; ".join(f"cycle {r.cycle}: syy {100 * r.diff(r.get('soil'))[1]:+.0f} %, sxx "
+                        f"{100 * r.diff(r.get('soil'))[0]:+.0f} %" for r in rows)
         return Eq4Verdict("physics", f"Physics: {lead}, and the whole wrapped soil's exact average also differs by up "
-                                     f"to {100 * worst:.0f} %, beyond its scatter of {100 * noise_soil:.0f} %: Eq. 4 "
-                                     "itself does not give the soil's mean stress.")
+                                     f"to {100 * worst:.0f} % ({per}), beyond its scatter of {100 * noise_soil:.0f} %: "
+                                     "Eq. 4 does not give the soil's mean stress.")
     strips = [m for m in rows[0].measures if m.name.startswith("strip")]
     if not strips:
         return Eq4Verdict("sampling", f"Sampling: {lead}; the whole wrapped soil's exact average agrees with Eq. 4 "
@@ -610,3 +612,75 @@ def eq4_verdict(rows: list[SoilStressAtPeak], noise_soil: float, noise_domains: 
     return Eq4Verdict("not decided", f"Not decided: {lead}; the whole wrapped soil agrees with Eq. 4 within "
                                      f"{100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %), but the larger domains "
                                      "do not come closer to it than the middle domain at every peak.")
+
+
+def boundary_stress(contacts: dict, atoms: dict, area: float, soil_type: int = 2) -> tuple[float, float, int]:
+    """The statics of the wrapped soil's boundary in one snapshot (snap_<k>_contacts.dump and
+    snap_<k>_atoms.dump of decks/soilbag_cyclic): (sxx, syy, n) = -(1/A) sum x_c (x) f_c over
+    the n contacts between a soil disk (type `soil_type`) and another particle, f_c the force on
+    the soil disk, x_c the middle of the overlap (r_soil - delta/2 from the soil centre).  In
+    static equilibrium this is the whole soil's Love-Weber average (fix stress/region rule
+    particles), from the boundary alone: an independent check of sxx_S, syy_S."""
+    pos = np.column_stack([atoms["x"], atoms["y"]])
+    index = {(float(x), float(y)): k for k, (x, y) in enumerate(pos)}
+
+    def find(x, y) -> np.ndarray:
+        out = np.empty(len(x), dtype=int)
+        for n, (a, b) in enumerate(zip(x, y)):
+            k = index.get((float(a), float(b)))
+            out[n] = k if k is not None else int(np.argmin((pos[:, 0] - a) ** 2 + (pos[:, 1] - b) ** 2))
+        return out
+
+    x1, y1, x2, y2 = (np.asarray(contacts[f"c_cpl[{j}]"], float) for j in (1, 2, 4, 5))
+    fx, fy = np.asarray(contacts["c_cpl[7]"], float), np.asarray(contacts["c_cpl[8]"], float)
+    i, j = find(x1, y1), find(x2, y2)
+    soil_i, soil_j = atoms["type"][i] == soil_type, atoms["type"][j] == soil_type
+    edge = soil_i != soil_j
+    # the soil disk's centre, the other centre, the force on the soil disk
+    sx = np.where(soil_i, x1, x2)[edge]
+    sy = np.where(soil_i, y1, y2)[edge]
+    ox = np.where(soil_i, x2, x1)[edge]
+    oy = np.where(soil_i, y2, y1)[edge]
+    sign = np.where(soil_i, 1.0, -1.0)[edge]
+    gx, gy = sign * fx[edge], sign * fy[edge]
+    r_s = np.asarray(atoms["radius"], float)[np.where(soil_i, i, j)[edge]]
+    r_o = np.asarray(atoms["radius"], float)[np.where(soil_i, j, i)[edge]]
+    dist = np.hypot(ox - sx, oy - sy)
+    arm = (r_s - 0.5 * (r_s + r_o - dist)) / dist
+    cx, cy = sx + arm * (ox - sx), sy + arm * (oy - sy)
+    return float(-np.sum(cx * gx) / area), float(-np.sum(cy * gy) / area), int(edge.sum())
+
+
+def soil_boundary_check(run: Run, k: int = 2) -> dict | None:
+    """boundary_stress at snapshot k (2: the first peak) against the whole-soil columns of
+    the output row of the snapshot's step (the fix's mean over that output interval): None
+    without the snapshot or the columns."""
+    if k not in run.snapshots or "sxx_S[Pa]" not in run.data:
+        return None
+    contacts, atoms, _ = run.snapshot(k)
+    step = int(read_dump(run.folder / f"snap_{k}_atoms.dump")[-1].step)
+    rows = np.nonzero(run["step[-]"] == step)[0]
+    if not len(rows):
+        return None
+    i = int(rows[0])
+    sxx, syy, n = boundary_stress(contacts, atoms, float(run["A_S[m^2]"][i]))
+    return {"snapshot": k, "step": step, "contacts": n, "sxx_boundary": sxx, "syy_boundary": syy,
+            "sxx_soil": float(run["sxx_S[Pa]"][i]), "syy_soil": float(run["syy_S[Pa]"][i])}
+
+
+def soil_statics_at_peaks(run: Run, window: int = 2) -> list[tuple[int, float, float]]:
+    """(cycle, sxx, syy) at each peak (window means, as soil_stresses_at_peaks) of the statics of
+    the soil's own shape: a cut across the middle of the flat part carries the bag's two
+    tensions, sxx = 2T/h; a horizontal cut at mid-height carries the plate force and the two
+    tensions of the (there vertical) bag sides, and if every horizontal cut did, the soil's mean
+    syy = (F + 2T) h / A (h = (gap - 2 nbags d_bag)/nbags the soil's height in one bag, A = A_S/nbags
+    its area).  Eq. 4 is the same statics with the bag's width B and height H in place of A/h and h.
+    Empty for runs without A_S."""
+    if "A_S[m^2]" not in run.data:
+        return []
+    g = run.geometry
+    h = (run["gap[m]"] - 2 * g.nbags * g.d_bag) / g.nbags
+    area = run["A_S[m^2]"] / g.nbags
+    T, F = run.tension, run["F_top[N/m]"]
+    sxx, syy = 2 * T / h, (F + 2 * T) * h / area
+    return [(int(run.cycle[i]), _window_mean(sxx, i, window), _window_mean(syy, i, window)) for i in run.peaks()]

@@ -75,7 +75,12 @@ def soil_stress_rows(run: an.Run) -> dict:
     noise = json.loads(ACCURACY_FILE.read_text()).get("noise_floor", {}) if ACCURACY_FILE.exists() else {}
     nd = (float(noise.get("dxx", math.nan)), float(noise.get("dyy", math.nan)))
     v = an.eq4_verdict(rows, an.SOIL_NOISE, nd)
-    return {"verdict": v.kind, "sentence": v.sentence, "noise_soil[-]": an.SOIL_NOISE,
+    chk = an.soil_boundary_check(run)
+    check = None if chk is None else {
+        "snapshot[-]": chk["snapshot"], "step[-]": chk["step"], "contacts[-]": chk["contacts"],
+        "sxx_boundary[Pa]": _f(chk["sxx_boundary"]), "syy_boundary[Pa]": _f(chk["syy_boundary"]),
+        "sxx_soil[Pa]": _f(chk["sxx_soil"]), "syy_soil[Pa]": _f(chk["syy_soil"])}
+    return {"verdict": v.kind, "sentence": v.sentence, "noise_soil[-]": an.SOIL_NOISE, "boundary_check": check,
             "peaks": [{"cycle[-]": r.cycle, "sigma_plate[Pa]": _f(r.sigma_plate), "sxx_eq4[Pa]": _f(r.sxx_eq4),
                        "syy_eq4[Pa]": _f(r.syy_eq4),
                        "measures": [{"name": m.name, "size[m]": _f(m.size), "sxx[Pa]": _f(m.sxx), "syy[Pa]": _f(m.syy),

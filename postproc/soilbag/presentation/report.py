@@ -499,5 +499,21 @@ def soil_stress_section(run: an.Run, path: Path = ACCURACY_FILE) -> list[str]:
             lines.append(f"| {r.cycle} | {r.sigma_plate / 1e3:.1f} | {m.label} | {size} | {m.syy / 1e3:.2f} | "
                          f"{r.syy_eq4 / 1e3:.2f} | {_pct(dyy)} | {m.sxx / 1e3:.2f} | {r.sxx_eq4 / 1e3:.2f} | "
                          f"{_pct(dxx)} |")
+    statics = an.soil_statics_at_peaks(run)
+    if statics:
+        lines += ["", "The statics of the soil's own shape (an.soil_statics_at_peaks: sxx = 2T/h across the flat part, "
+                  "syy = (F + 2T) h / A_S, h = gap - 2 d_bag the soil's height; Eq. 4 is the same with the bag's B and "
+                  "H): " + "; ".join(
+                      f"cycle {c}: syy {sy / 1e3:.2f} kPa ({_pct(sy / r.get('soil').syy - 1)} of the whole soil's), "
+                      f"sxx {sx / 1e3:.2f} kPa ({_pct(sx / r.get('soil').sxx - 1)})" for (c, sx, sy), r in zip(statics, rows))
+                  + "."]
+    chk = an.soil_boundary_check(run)
+    if chk is not None:
+        lines += ["", f"Check of the whole-soil average at the peak snapshot (step {chk['step']}): the statics of the "
+                  f"soil's boundary from the snapshot's contacts, -(1/A_S) sum x_c (x) f_c over the "
+                  f"{chk['contacts']} contacts of the bag on the soil, gives sxx {chk['sxx_boundary'] / 1e3:.2f}, "
+                  f"syy {chk['syy_boundary'] / 1e3:.2f} kPa; fix stress/region's whole-soil average over that output "
+                  f"interval sxx {chk['sxx_soil'] / 1e3:.2f}, syy {chk['syy_soil'] / 1e3:.2f} kPa (they differ by "
+                  "the soil's unbalanced forces and the sampling over the interval only)."]
     return lines + ["", f"**Verdict.** {verdict.sentence} One run is one draw: the verdict holds for this run's "
                         "sample; judge it over an ensemble (docs/ensemble.md).", ""]
