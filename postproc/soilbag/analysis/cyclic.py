@@ -599,7 +599,7 @@ def eq4_verdict(rows: list[SoilStressAtPeak], noise_soil: float, noise_domains: 
     if not strips:
         return Eq4Verdict("sampling", f"Sampling: {lead}; the whole wrapped soil's exact average agrees with Eq. 4 "
                                       f"within {100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %); no larger "
-                                      "domains were measured (strips 0).")
+                                      "domains were measured (strips 0, or a round bag).")
     widest = max(strips, key=lambda m: m.size).name
     converge = all(abs(getattr(r.get(widest), c) - getattr(r.get("soil"), c)) <=
                    abs(getattr(r.get("middle"), c) - getattr(r.get("soil"), c))
