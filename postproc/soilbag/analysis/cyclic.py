@@ -469,10 +469,13 @@ def displacements(run: Run, k: int, ref: int = 0) -> tuple[np.ndarray, ...]:
 # whether the small domains' disagreement is their sampling or the formula.
 
 STRIP_FILE = "soil_strips.txt"
-# The whole soil's round-off scatter of the Eq. 4 differences (the largest |d(run) - d(twin)|
-# over the peaks and both components of two runs that differ by round-off): see SOIL_NOISE_SOURCE.
-SOIL_NOISE = 0.03
-SOIL_NOISE_SOURCE = "to be measured"
+# The whole soil's round-off scatter of the Eq. 4 differences: the largest |d(run) - d(twin)| over
+# the three peaks and both components of two runs of the paper's prepared sample (seed 1, smooth
+# plates, 1 rank) whose time steps differ by 1e-9 (2.05e-6 s and 2.0500000021e-6 s), 2026-12-17
+# (docs/paper_test.md).  The same pair gives 16 points for the three domains' mean, 58 for the
+# middle domain alone, 12-34 for the strips.  One pair: a lower bound of the scatter.
+SOIL_NOISE = 0.041
+SOIL_NOISE_SOURCE = "one round-off twin pair of the paper's sample, time step x (1 + 1e-9): docs/paper_test.md"
 
 
 def read_strips(folder: str | Path) -> dict[str, np.ndarray] | None:
