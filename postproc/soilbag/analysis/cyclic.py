@@ -461,3 +461,230 @@ def displacements(run: Run, k: int, ref: int = 0) -> tuple[np.ndarray, ...]:
     _, a1, _ = run.snapshot(k)
     soil = a0["type"] == 2
     return a0["x"][soil], a0["y"][soil], (a1["x"] - a0["x"])[soil], (a1["y"] - a0["y"])[soil]
+
+
+# --- Eq. 4 against the whole wrapped soil and larger domains (issue 13, item 5) ---------------
+# decks/soilbag_cyclic writes the whole soil's Love-Weber average (fix stress/region rule
+# particles over the soil's area) as sxx_S, syy_S of cyclic.txt and, with strips 1, central strips
+# spanning the soil's height in soil_strips.txt.  Which of the measures agrees with Eq. 4 tells
+# whether the small domains' disagreement is their sampling or the formula.
+
+STRIP_FILE = "soil_strips.txt"
+# The whole soil's round-off scatter of the Eq. 4 differences: the largest |d(run) - d(twin)| over
+# the three peaks and both components of two runs of the paper's prepared sample (seed 1, smooth
+# plates, 1 rank) whose time steps differ by 1e-9 (2.05e-6 s and 2.0500000021e-6 s), 2026-12-17
+# (docs/paper_test.md).  The same pair gives 16 points for the three domains' mean, 58 for the
+# middle domain alone, 12-34 for the strips.  One pair: a lower bound of the scatter.
+SOIL_NOISE = 0.041
+SOIL_NOISE_SOURCE = "one round-off twin pair of the paper's sample, time step x (1 + 1e-9): docs/paper_test.md"
+
+
+def read_strips(folder: str | Path) -> dict[str, np.ndarray] | None:
+    """The strips' table of a run (decks/soilbag_cyclic, strips 1), None when the run has none."""
+    path = Path(folder) / STRIP_FILE
+    if not path.exists() or path.read_text().strip().count("\n") < 1:
+        return None
+    return read_table(path)
+
+
+@dataclass
+class Measure:
+    """One measured stress of the wrapped soil at a peak (window mean)."""
+    name: str          # "domains" (mean of the three circles), "middle", "strip1".., "soil"
+    label: str         # words for the report
+    size: float        # m: the circle's radius or the strip's width; nan for the whole soil
+    sxx: float
+    syy: float
+
+
+@dataclass
+class SoilStressAtPeak:
+    cycle: int
+    sigma_plate: float
+    sxx_eq4: float
+    syy_eq4: float
+    measures: list[Measure]
+
+    def get(self, name: str) -> Measure | None:
+        return next((m for m in self.measures if m.name == name), None)
+
+    def diff(self, m: Measure) -> tuple[float, float]:
+        """(dxx, dyy): measured / Eq. 4 - 1."""
+        return m.sxx / self.sxx_eq4 - 1, m.syy / self.syy_eq4 - 1
+
+
+def _window_mean(values: np.ndarray, i: int, window: int) -> float:
+    """Mean over the rows i - window .. i + window, leaving out NaN (rows another table lacks)."""
+    n = len(values)
+    w = values[max(0, i - window):min(n, i + window + 1)]
+    w = w[~np.isnan(w)]
+    return float(np.mean(w)) if len(w) else math.nan
+
+
+def soil_stresses_at_peaks(run: Run, window: int = 2, strips: dict[str, np.ndarray] | None = None,
+                           r_dom: float | None = None) -> list[SoilStressAtPeak]:
+    """Eq. 4 against every measure of the wrapped soil at each peak, all averaged over the
+    `window` output rows either side of it (as stresses_at_peaks): the mean of the three
+    domains, the middle domain (radius `r_dom`, default the run's recorded r_dom, nan if
+    none), the strips (`strips`, default read from the run's folder; rows matched by step)
+    and the whole soil (columns sxx_S, syy_S; left out for runs without them)."""
+    sxx_c, syy_c = eq4_stress(run)
+    sxx_m, syy_m = run.domain_stress("mean")
+    sxx_M, syy_M = run.domain_stress("M")
+    if r_dom is None:
+        r_dom = float(run.variables.get("r_dom", math.nan))
+    if strips is None:
+        strips = read_strips(run.folder)
+    steps = run["step[-]"]
+    cols = []  # (name, label, width, sxx series, syy series) of the strips, on cyclic.txt's rows
+    if strips is not None:
+        rows = np.searchsorted(strips["step[-]"], steps)
+        ok = (rows < len(strips["step[-]"]))
+        ok[ok] &= strips["step[-]"][rows[ok]] == steps[ok]
+        k = 1
+        while f"W{k}[m]" in strips:
+            def on_rows(key: str) -> np.ndarray:
+                out = np.full(len(steps), math.nan)
+                out[ok] = strips[key][rows[ok]]
+                return out
+            w = float(strips[f"W{k}[m]"][0])
+            cols.append((f"strip{k}", f"strip {1e3 * w:.0f} mm wide", w, on_rows(f"sxx_W{k}[Pa]"),
+                         on_rows(f"syy_W{k}[Pa]")))
+            k += 1
+    whole = "sxx_S[Pa]" in run.data
+    out = []
+    for i in run.peaks():
+        wm = lambda a: _window_mean(a, i, window)  # noqa: E731
+        ms = [Measure("domains", "three domains (mean)", r_dom, wm(sxx_m), wm(syy_m)),
+              Measure("middle", "middle domain", r_dom, wm(sxx_M), wm(syy_M))]
+        ms += [Measure(name, label, w, wm(sx), wm(sy)) for name, label, w, sx, sy in cols]
+        if whole:
+            ms.append(Measure("soil", "whole soil", math.nan, wm(run["sxx_S[Pa]"]), wm(run["syy_S[Pa]"])))
+        out.append(SoilStressAtPeak(int(run.cycle[i]), float(run.stress[i]), wm(sxx_c), wm(syy_c), ms))
+    return out
+
+
+@dataclass
+class Eq4Verdict:
+    kind: str          # "sampling", "physics", "not decided" or "not measured"
+    sentence: str
+
+
+def eq4_verdict(rows: list[SoilStressAtPeak], noise_soil: float, noise_domains: tuple[float, float]) -> Eq4Verdict:
+    """Whether Eq. 4's disagreement with the small domains is the domains' sampling or physics.
+
+    physics:     the whole soil also differs from Eq. 4 by more than `noise_soil` (its
+                 round-off scatter, as a fraction) in sxx or syy at some peak;
+    sampling:    the whole soil agrees with Eq. 4 within `noise_soil` at every peak, and the
+                 measures converge towards it: the widest strip (or, without strips, nothing
+                 to converge) is closer to the whole soil than the middle domain in both
+                 components at every peak;
+    not decided: the whole soil agrees but the sizes do not converge towards it.
+    `noise_domains` (dxx, dyy) is the small domains' scatter, quoted to say whether their own
+    difference from Eq. 4 is beyond it."""
+    if not rows or rows[0].get("soil") is None:
+        return Eq4Verdict("not measured", "The run has no whole-soil average (a deck before issue 13): no verdict "
+                                          "on Eq. 4's disagreement.")
+    worst = max(max(abs(d) for d in r.diff(r.get("soil"))) for r in rows)
+    small = max(max(abs(r.diff(r.get("domains"))[0]) - noise_domains[0],
+                    abs(r.diff(r.get("domains"))[1]) - noise_domains[1]) for r in rows)
+    beyond = ("beyond their round-off scatter" if small > 0 else
+              "within their round-off scatter")
+    lead = (f"the three small domains differ from Eq. 4 by up to "
+            f"{100 * max(max(abs(d) for d in r.diff(r.get('domains'))) for r in rows):.0f} % ({beyond} of "
+            f"{100 * noise_domains[0]:.0f} points in sxx, {100 * noise_domains[1]:.0f} in syy)")
+    if worst > noise_soil:
+        per = "; ".join(f"cycle {r.cycle}: syy {100 * r.diff(r.get('soil'))[1]:+.0f} %, sxx "
+                        f"{100 * r.diff(r.get('soil'))[0]:+.0f} %" for r in rows)
+        return Eq4Verdict("physics", f"Physics: {lead}, and the whole wrapped soil's exact average also differs by up "
+                                     f"to {100 * worst:.0f} % ({per}), beyond its scatter of {100 * noise_soil:.0f} %: "
+                                     "Eq. 4 does not give the soil's mean stress.")
+    strips = [m for m in rows[0].measures if m.name.startswith("strip")]
+    if not strips:
+        return Eq4Verdict("sampling", f"Sampling: {lead}; the whole wrapped soil's exact average agrees with Eq. 4 "
+                                      f"within {100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %); no larger "
+                                      "domains were measured (strips 0, or a round bag).")
+    widest = max(strips, key=lambda m: m.size).name
+    converge = all(abs(getattr(r.get(widest), c) - getattr(r.get("soil"), c)) <=
+                   abs(getattr(r.get("middle"), c) - getattr(r.get("soil"), c))
+                   for r in rows for c in ("sxx", "syy"))
+    if converge:
+        return Eq4Verdict("sampling", f"Sampling: {lead}, but the whole wrapped soil's exact average agrees with "
+                                      f"Eq. 4 within {100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %) and the "
+                                      "larger domains come closer to it: the small domains' difference is where and "
+                                      "how much soil they sample, not Eq. 4.")
+    return Eq4Verdict("not decided", f"Not decided: {lead}; the whole wrapped soil agrees with Eq. 4 within "
+                                     f"{100 * worst:.0f} % (scatter {100 * noise_soil:.0f} %), but the larger domains "
+                                     "do not come closer to it than the middle domain at every peak.")
+
+
+def boundary_stress(contacts: dict, atoms: dict, area: float, soil_type: int = 2) -> tuple[float, float, int]:
+    """The statics of the wrapped soil's boundary in one snapshot (snap_<k>_contacts.dump and
+    snap_<k>_atoms.dump of decks/soilbag_cyclic): (sxx, syy, n) = -(1/A) sum x_c (x) f_c over
+    the n contacts between a soil disk (type `soil_type`) and another particle, f_c the force on
+    the soil disk, x_c the middle of the overlap (r_soil - delta/2 from the soil centre).  In
+    static equilibrium this is the whole soil's Love-Weber average (fix stress/region rule
+    particles), from the boundary alone: an independent check of sxx_S, syy_S."""
+    pos = np.column_stack([atoms["x"], atoms["y"]])
+    index = {(float(x), float(y)): k for k, (x, y) in enumerate(pos)}
+
+    def find(x, y) -> np.ndarray:
+        out = np.empty(len(x), dtype=int)
+        for n, (a, b) in enumerate(zip(x, y)):
+            k = index.get((float(a), float(b)))
+            out[n] = k if k is not None else int(np.argmin((pos[:, 0] - a) ** 2 + (pos[:, 1] - b) ** 2))
+        return out
+
+    x1, y1, x2, y2 = (np.asarray(contacts[f"c_cpl[{j}]"], float) for j in (1, 2, 4, 5))
+    fx, fy = np.asarray(contacts["c_cpl[7]"], float), np.asarray(contacts["c_cpl[8]"], float)
+    i, j = find(x1, y1), find(x2, y2)
+    soil_i, soil_j = atoms["type"][i] == soil_type, atoms["type"][j] == soil_type
+    edge = soil_i != soil_j
+    # the soil disk's centre, the other centre, the force on the soil disk
+    sx = np.where(soil_i, x1, x2)[edge]
+    sy = np.where(soil_i, y1, y2)[edge]
+    ox = np.where(soil_i, x2, x1)[edge]
+    oy = np.where(soil_i, y2, y1)[edge]
+    sign = np.where(soil_i, 1.0, -1.0)[edge]
+    gx, gy = sign * fx[edge], sign * fy[edge]
+    r_s = np.asarray(atoms["radius"], float)[np.where(soil_i, i, j)[edge]]
+    r_o = np.asarray(atoms["radius"], float)[np.where(soil_i, j, i)[edge]]
+    dist = np.hypot(ox - sx, oy - sy)
+    arm = (r_s - 0.5 * (r_s + r_o - dist)) / dist
+    cx, cy = sx + arm * (ox - sx), sy + arm * (oy - sy)
+    return float(-np.sum(cx * gx) / area), float(-np.sum(cy * gy) / area), int(edge.sum())
+
+
+def soil_boundary_check(run: Run, k: int = 2) -> dict | None:
+    """boundary_stress at snapshot k (2: the first peak) against the whole-soil columns of
+    the output row of the snapshot's step (the fix's mean over that output interval): None
+    without the snapshot or the columns."""
+    if k not in run.snapshots or "sxx_S[Pa]" not in run.data:
+        return None
+    contacts, atoms, _ = run.snapshot(k)
+    step = int(read_dump(run.folder / f"snap_{k}_atoms.dump")[-1].step)
+    rows = np.nonzero(run["step[-]"] == step)[0]
+    if not len(rows):
+        return None
+    i = int(rows[0])
+    sxx, syy, n = boundary_stress(contacts, atoms, float(run["A_S[m^2]"][i]))
+    return {"snapshot": k, "step": step, "contacts": n, "sxx_boundary": sxx, "syy_boundary": syy,
+            "sxx_soil": float(run["sxx_S[Pa]"][i]), "syy_soil": float(run["syy_S[Pa]"][i])}
+
+
+def soil_statics_at_peaks(run: Run, window: int = 2) -> list[tuple[int, float, float]]:
+    """(cycle, sxx, syy) at each peak (window means, as soil_stresses_at_peaks) of the statics of
+    the soil's own shape: a cut across the middle of the flat part carries the bag's two
+    tensions, sxx = 2T/h; a horizontal cut at mid-height carries the plate force and the two
+    tensions of the (there vertical) bag sides, and if every horizontal cut did, the soil's mean
+    syy = (F + 2T) h / A (h = (gap - 2 nbags d_bag)/nbags the soil's height in one bag, A = A_S/nbags
+    its area).  Eq. 4 is the same statics with the bag's width B and height H in place of A/h and h.
+    Empty for runs without A_S."""
+    if "A_S[m^2]" not in run.data:
+        return []
+    g = run.geometry
+    h = (run["gap[m]"] - 2 * g.nbags * g.d_bag) / g.nbags
+    area = run["A_S[m^2]"] / g.nbags
+    T, F = run.tension, run["F_top[N/m]"]
+    sxx, syy = 2 * T / h, (F + 2 * T) * h / area
+    return [(int(run.cycle[i]), _window_mean(sxx, i, window), _window_mean(syy, i, window)) for i in run.peaks()]
