@@ -219,8 +219,9 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
         mean.errors = acc.errors(mean.outputs, converged)
         runs.insert(runs.index(twins[-1]) + 1 if twins[-1] in runs else len(runs), mean)
     chosen_from = KNOBS + ("setting",)
-    cands = [r for r in runs if r.ok and r.group in chosen_from and r.group != "noise" and r.np == 1
-             and r.holds.get("unsettled", 0) == 0 and resolved(r)]
+    # the holds that did not settle (ended at eq_max) are stated with the choice, not a reason to drop
+    # a setting: a hold that reaches eq_max is a setting's property measured like its errors
+    cands = [r for r in runs if r.ok and r.group in chosen_from and r.group != "noise" and r.np == 1 and resolved(r)]
     default = min(cands, key=lambda r: r.cpu) if cands else None
     today = byname.get("qs_today")
     docs.mkdir(parents=True, exist_ok=True)
@@ -307,11 +308,10 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     # where each output stops changing: the cheapest setting within its limit, per output
     L += ["## Where each output stops changing", "",
           "Per output, the cheapest 1-rank run of the knobs (tolerance, increments, rate, the candidate's twins) whose "
-          "holds all settled and whose error is within max(2 %, the output's noise floor):", "",
+          "error is within max(2 %, the output's noise floor) (a setting with twins by the mean of its twins):", "",
           "| output | cheapest run | its error [%] | limit [%] | CPU / reference's | today's default's error [%] |",
           "|---|---|---|---|---|---|"]
-    pool = [r for r in runs if r.ok and r.group in chosen_from and r.group != "noise" and r.np == 1
-            and r.holds.get("unsettled", 0) == 0]
+    pool = [r for r in runs if r.ok and r.group in chosen_from and r.group != "noise" and r.np == 1]
     for k in kinds:
         ok = [r for r in pool if acc.by_kind(r.errors).get(k, math.inf) <= limit(k)]
         td = _fmt_pct(acc.by_kind(today.errors).get(k)) if today is not None and today.ok else "—"
@@ -348,17 +348,19 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
     if default is not None:
         bk = acc.by_kind(default.errors)
         st = default.settings
-        L += [f"The cheapest 1-rank run whose holds all settled and whose every output is within max(2 %, its noise "
-              f"floor) of the converged value is **{default.name}**: force ratio {st.get('eq_ratio'):g}, "
+        h = default.holds
+        L += [f"The cheapest setting whose every output is within max(2 %, its noise floor) of the converged value "
+              f"(a setting with twins judged by their mean) is **{default.name}**: force ratio {st.get('eq_ratio'):g}, "
               f"{st.get('eq_stages', 1)} increments per ramp, rate {st['rate']:g} N/s per m between the holds, at most "
               f"{st.get('eq_max'):g} s per hold. CPU time {default.cpu:.0f} s, {default.cpu / ref.cpu:.2f} of the "
               "reference's" + (f" and {default.cpu / today.cpu:.2f} times today's default (no holds, {today.cpu:.0f} s)"
                                if today is not None and today.ok else "") + "; errors: "
-              + ", ".join(f"{acc.LABELS[k]} {_fmt_pct(bk.get(k))} % (limit {_fmt_pct(limit(k))})" for k in kinds) + ".",
+              + ", ".join(f"{acc.LABELS[k]} {_fmt_pct(bk.get(k))} % (limit {_fmt_pct(limit(k))})" for k in kinds)
+              + f". Its holds: {h.get('settled', 0)} settled, {h.get('unsettled', 0)} ended at eq_max without "
+              "equilibrium" + (" (the run's table counts them; the report warns)" if h.get("unsettled") else "") + ".",
               ""]
     else:
-        L += ["No 1-rank run of the knobs has every output within max(2 %, its noise floor) of the converged value with all "
-              "holds settled.", ""]
+        L += ["No setting of the knobs has every output within max(2 %, its noise floor) of the converged value.", ""]
     if today is not None and today.ok:
         bk = acc.by_kind(today.errors)
         L += ["Today's default without holds, against the same converged value: "
@@ -373,6 +375,8 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
                 "per hold) since 2026-12-17. "
                 + ("Every output of it is within max(2 %, its noise floor) of the converged value"
                    if not beyond else "Outputs of it beyond max(2 %, the noise floor): " + "; ".join(beyond))
+                + (f"; {cand.holds['unsettled']} of its {cand.holds['settled'] + cand.holds['unsettled']} holds ended "
+                   "at eq_max = 1 s without equilibrium" if cand.holds.get("unsettled") else "")
                 + (f" (the cheapest resolved run is `{default.name}`)" if default is not None and default is not cand
                    else "") + ".")
         if today is not None and today.ok:
@@ -386,6 +390,15 @@ def write(out: Path, build: Path | None = None, docs: Path = DOCS, data: Path = 
                         "; the continuous loading was within the limits too, so the gain is the equilibrium states "
                         "themselves") + ".")
         L += [text, ""]
+    L += ["**What single runs can tell.** Only the candidate was run three times (its twins); every other setting once. "
+          "One run's difference from the converged value scatters by about the noise floor itself (its own scatter "
+          "and the converged mean's), so a single run of a cheaper setting (fewer increments, a looser tolerance) "
+          "that misses one of six limits is not evidence that the setting is worse: the runs of one and two "
+          "increments may be as converged as the candidate, which this study cannot decide without their twins. "
+          "What the single runs do show: no knob of the equilibrium control moves any output beyond the scatter of "
+          "all the controlled runs taken together (the noise table's second row is no larger than the twins' floor), "
+          "while the switch from continuous to equilibrium-controlled loading moves the residual strain by more "
+          "than a factor of two.", ""]
     page = docs / "quasistatic.md"
     page.write_text("\n".join(L) + "\n")
     data.mkdir(parents=True, exist_ok=True)
