@@ -71,9 +71,9 @@ file(GLOB SOILBAG_STYLE_HEADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src_fix/li
 # have: not ported yet, so the LAMMPS build refuses the keyword (docs/lammps.md).
 set(SOILBAG_LIGGGHTS_ONLY fix_energy_balance fix_bag_chain_segments)
 
-# soilbag_styles_<engine>.h: every header with a FixStyle/ComputeStyle line, the
+# soilbag_styles_<engine>.h: every header with a FixStyle/ComputeStyle/CommandStyle line, the
 # way the engines' Make.sh builds style_fix.h.  Included twice by the driver:
-# once for the class declarations, once (with FIX_CLASS/COMPUTE_CLASS) to
+# once for the class declarations, once (with FIX_CLASS/COMPUTE_CLASS/COMMAND_CLASS) to
 # register them.
 # Extra headers (ARGN): the engine's own styles (src_fix/lammps/*.h).
 function(soilbag_styles_header out exclude)
@@ -83,7 +83,7 @@ function(soilbag_styles_header out exclude)
     if(stem IN_LIST exclude)
       continue()
     endif()
-    file(STRINGS ${header} style_lines REGEX "^(Fix|Compute)Style\\(")
+    file(STRINGS ${header} style_lines REGEX "^(Fix|Compute|Command)Style\\(")
     if(style_lines)
       get_filename_component(name ${header} NAME)
       string(APPEND content "#include \"${name}\"\n")
@@ -168,6 +168,11 @@ add_executable(soilbag-critical-timestep ${CMAKE_SOURCE_DIR}/src_fix/tools/criti
 target_link_libraries(soilbag-critical-timestep PRIVATE soilbag_core)
 target_compile_options(soilbag-critical-timestep PRIVATE ${SOILBAG_WARNINGS})
 set_target_properties(soilbag-critical-timestep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# soilbag-check-restart: the restart file walk of the command check_restart without an engine
+add_executable(soilbag-check-restart ${CMAKE_SOURCE_DIR}/src_fix/tools/check_restart.cpp)
+target_link_libraries(soilbag-check-restart PRIVATE soilbag_core)
+target_compile_options(soilbag-check-restart PRIVATE ${SOILBAG_WARNINGS})
+set_target_properties(soilbag-check-restart PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # --- tests -----------------------------------------------------------------------
 if(SOILBAG_BUILD_TESTS)

@@ -1,7 +1,7 @@
 // The one place where the drivers reach into non-public parts of the engine.
 //
 // The `fix` and `compute` commands look style names up in Modify::fix_map and
-// Modify::compute_map.  LAMMPS has them public; LIGGGHTS 3.8 keeps them
+// Modify::compute_map, other commands in Input::command_map.  LAMMPS has them public; LIGGGHTS 3.8 keeps them
 // private, and both keep `LAMMPS::help()` private, with no plugin interface.
 // To register our styles and print the merged help without editing or copying
 // engine headers we use the standard "explicit instantiation may name private
@@ -18,6 +18,7 @@
 #include <map>
 #include <string>
 
+#include "input.h"
 #include "lammps.h"
 #include "modify.h"
 #include "soilbag_engine.h"
@@ -41,6 +42,11 @@ using ComputeCreator = LAMMPS_NS::Compute *(*)(LAMMPS_NS::LAMMPS *, int, char **
 using ComputeMap = std::map<std::string, ComputeCreator>;
 inline FixMap &fix_map(LAMMPS_NS::LAMMPS *lmp) { return *lmp->modify->fix_map; }
 inline ComputeMap &compute_map(LAMMPS_NS::LAMMPS *lmp) { return *lmp->modify->compute_map; }
+using CommandMap = LAMMPS_NS::Input::CommandCreatorMap;
+inline CommandMap &command_map(LAMMPS_NS::LAMMPS *lmp) { return *lmp->input->command_map; }
+/// A command's creator as the engine calls it (Input::execute_command(): create, command(), delete).
+template <class T>
+LAMMPS_NS::Command *create_command(LAMMPS_NS::LAMMPS *lmp) { return new T(lmp); }
 inline const char *engine_version(LAMMPS_NS::LAMMPS *lmp) { return lmp->version; }
 #else
 using ComputeCreator = LAMMPS_NS::Compute *(*)(LAMMPS_NS::LAMMPS *, int, int, char **);
@@ -51,6 +57,17 @@ template struct Expose<FixMapTag, &LAMMPS_NS::Modify::fix_map>;
 template struct Expose<ComputeMapTag, &LAMMPS_NS::Modify::compute_map>;
 inline FixMap &fix_map(LAMMPS_NS::LAMMPS *lmp) { return *(lmp->modify->*member(FixMapTag{})); }
 inline ComputeMap &compute_map(LAMMPS_NS::LAMMPS *lmp) { return *(lmp->modify->*member(ComputeMapTag{})); }
+// LIGGGHTS 3.8's command registry, Input::command_map (protected): a creator runs the command.
+using CommandCreator = void (*)(LAMMPS_NS::LAMMPS *, int, char **);
+using CommandMap = std::map<std::string, CommandCreator>;
+struct CommandMapTag { using type = CommandMap *LAMMPS_NS::Input::*; friend type member(CommandMapTag); };
+template struct Expose<CommandMapTag, &LAMMPS_NS::Input::command_map>;
+inline CommandMap &command_map(LAMMPS_NS::LAMMPS *lmp) { return *(lmp->input->*member(CommandMapTag{})); }
+template <class T>
+void create_command(LAMMPS_NS::LAMMPS *lmp, int narg, char **arg) {
+  T cmd(lmp);
+  cmd.command(narg, arg);
+}
 inline const char *engine_version(LAMMPS_NS::LAMMPS *lmp) { return lmp->universe->version; }
 #endif
 

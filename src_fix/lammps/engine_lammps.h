@@ -65,6 +65,33 @@ inline bool restart_record_for(LAMMPS_NS::LAMMPS *lmp, const char *fix_id, const
   return false;
 }
 
+}  // namespace soilbag
+
+// LAMMPS' command base class (src/command.h of LAMMPS 29 Sep 2021), which
+// Debian's liblammps-dev does not install; input.h declares it and its command
+// registry (Input::command_map) holds creators that return one.  This is the
+// engine's definition token for token (a class may be defined in several
+// translation units if the definitions are the same), so that the package's
+// commands have the vtable the engine calls (destructor of Pointers, command()).
+#ifndef LMP_COMMAND_H
+#define LMP_COMMAND_H
+#include "pointers.h"
+namespace LAMMPS_NS {
+
+class Command : protected Pointers {
+ public:
+  Command(class LAMMPS *lmp) : Pointers(lmp){};
+  virtual void command(int, char **) = 0;
+};
+
+}    // namespace LAMMPS_NS
+#endif
+
+namespace soilbag {
+
+/// The base class of the package's commands (check_restart).
+using StyleCommand = LAMMPS_NS::Command;
+
 /// The styles' base class: LAMMPS' Fix plus the hook the styles use in
 /// LIGGGHTS, post_create() with recent_restart (this fix takes state from the
 /// restart file being read).  LAMMPS calls post_constructor() before it hands

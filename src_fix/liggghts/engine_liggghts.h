@@ -14,6 +14,7 @@
 #include "lammps.h"
 #include "modify.h"
 #include "neighbor.h"
+#include "pointers.h"
 #include "region.h"
 
 namespace soilbag {
@@ -24,6 +25,17 @@ constexpr const char *kEngine = "LIGGGHTS";
 /// (post_create(), called after a restart file's records were applied) and
 /// the flag recent_restart (this fix was restored from them).
 using StyleFix = LAMMPS_NS::Fix;
+
+/// The base class of the package's commands (check_restart): LIGGGHTS 3.8 has no
+/// command base class; its command registry calls a creator that constructs the
+/// command with the engine's pointers and calls command(narg, arg) (the driver's
+/// register_styles()).
+class StyleCommand : protected LAMMPS_NS::Pointers {
+ public:
+  explicit StyleCommand(LAMMPS_NS::LAMMPS *lmp) : Pointers(lmp) {}
+  virtual ~StyleCommand() = default;
+  virtual void command(int narg, char **arg) = 0;
+};
 
 /// The engine's warning and errors with a plain-text message.
 inline void warning(LAMMPS_NS::LAMMPS *lmp, const char *file, int line, const std::string &text) {
