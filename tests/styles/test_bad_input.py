@@ -445,13 +445,26 @@ def restart_cases(data: bytes) -> list[Case]:
                   "ID ", " is not bag/chain bond state of format version 1 for this atom"), damaged["bond index"]),
         with_file("damaged: wall per-atom tag", ("Fix wall/servo floor: the restart file's per-atom record of atom "
                   "ID ", " is not a wall/servo record of format version 1"), damaged["wall tag"]),
-        # cut files: the engine's own check, at 1 rank (at 2 ranks LIGGGHTS 3.8 hangs in read_restart on these,
-        # and on some cuts at 1 rank too: docs/fix_check_finite.md), and ours on the atoms' last records
-        with_file("truncated in the fix records", "Did not assign all atoms correctly", data[:eb + 20], ranks=(1,)),
-        with_file("truncated in the first atoms", "Did not assign all atoms correctly", data[:len(data) // 3],
-                  ranks=(1,)),
-        with_file("truncated in the last atom", "the restart file's per-atom record of atom ID ", data[:wall_atom_last],
-                  ranks=(1,)),
+        # cut and damaged files: check_restart before read_restart (the engine's own read_restart crashes, hangs
+        # at 2 ranks, or reads some of these without complaint: docs/check_restart.md), at 1 and 2 ranks
+        with_file("truncated in the fix records", ("check_restart: state.restart is not a complete LIGGGHTS 3.8 "
+                  "restart file", f"fix record 'eb' (energy/balance) declares"), data[:eb + 20]),
+        with_file("truncated in the first atoms", (f"is not a complete LIGGGHTS 3.8 restart file ({len(data) // 3} "
+                  "bytes): at byte ", "the atom chunk of processor 0 of 2 declares"), data[:len(data) // 3]),
+        with_file("truncated in the last atom", ("the atom chunk of processor 1 of 2 declares", "the file is "
+                  "truncated or the length damaged"), data[:wall_atom_last]),
+        with_file("truncated in the header", "at byte 98: expected a header flag (4 bytes), but the file ends at "
+                  "byte 100: it is truncated", data[:100]),
+        with_file("restart: empty file", "at byte 0: expected a restart file, found an empty file", b""),
+        with_file("restart: LAMMPS magic in front", "found LAMMPS' magic string 'LammpS RestartT' (written by LAMMPS; "
+                  "LIGGGHTS cannot read it)", b"LammpS RestartT\0" + data),
+        with_file("restart: version string damaged", "at byte 8: expected the version string of a LIGGGHTS restart "
+                  "file ('Version LIGGGHTS...'), found 'Version liggghts", patched(data, 8, b"Version liggghts")),
+        with_file("restart: bigint size", "expected the header field BIGINT of this build's engine, 8 bytes, found 4 "
+                  "(written by an engine built with other integer sizes)",
+                  patched(data, data.find(struct.pack("<2i", 3, 8), 8) + 4, struct.pack("<i", 4))),
+        with_file("restart: garbage appended", f"at byte {len(data)}: expected the end of the file after the last "
+                  "atom chunk, found 7 more bytes (appended or damaged)", data + b"garbage"),
     ]
 
 
