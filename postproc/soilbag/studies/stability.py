@@ -15,6 +15,11 @@ test suite) or ``full`` (the paper's bag and sample, one cycle at the paper's
 rate: the study).
 
     python3 -m soilbag stability --size small --np 2 --out runs/stability
+
+A study that was stopped (Ctrl-C, a kill) continues when run again with the same
+options: each finished case and each finished preparation is a restart point
+(<out>/<size>/run_state.json); only the case it was in runs again, from its start
+(--fresh: start again).
 """
 from __future__ import annotations
 
@@ -269,6 +274,61 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
             "ratio": est / hi}
 
 
+def _prep_record(text: str) -> str:
+    """The lines of a preparation's output that run_case reads (its last PREPARED line, the
+    dangerous neighbour builds): what a restart point keeps of a finished preparation."""
+    return "\n".join(line for line in text.splitlines() if "PREPARED" in line or "Dangerous builds" in line)
+
+
+def run_cases(names: list[str], size: str, out: Path, ranks: int, build=None, fresh: bool = False,
+              log=print) -> list[Outcome]:
+    """The cases one after the other.  Each finished case (and each finished preparation)
+    is a restart point (<out>/run_state.json, soilbag.studies.paper.RunState, as the
+    biaxial study's): the study run again with the same options after a kill keeps the
+    finished cases and preparations and runs the interrupted case again from its start
+    (its folder emptied).  A case that ended with an error is an outcome, kept too."""
+    import shutil
+    from dataclasses import asdict
+
+    from .paper import RunState
+
+    out.mkdir(parents=True, exist_ok=True)
+    state = RunState.open(out, {"size": size, "np": ranks, "cases": list(names)}, fresh, kind="stability study")
+    done = state.data.get("cases", {})
+    # finished preparations (a case that shares the baseline's sample needs it, whether
+    # the baseline case itself finished or not)
+    cache = {k: (Path(v["folder"]), v["output"]) for k, v in state.data.get("preps", {}).items()
+             if (Path(v["folder"]) / "soil_packed.restart").exists()}
+
+    class Cache(dict):
+        def __setitem__(self, key, value):
+            super().__setitem__(key, value)
+            state.save(preps={**state.data.get("preps", {}),
+                              key: {"folder": str(value[0]), "output": _prep_record(value[1])}})
+
+    cache = Cache(cache)
+    rows = []
+    for name in names:
+        if name in done:
+            o = Outcome(**done[name])
+            log(f"{name}: finished before (restart point), kept")
+        else:
+            folder = out / name
+            keep = folder / "prep" if name in cache else None
+            if folder.exists():        # interrupted half-way: again from its start (a finished preparation kept)
+                for child in folder.iterdir():
+                    if child != keep:
+                        shutil.rmtree(child) if child.is_dir() else child.unlink()
+            o = run_case(BY_NAME[name], size, out, ranks, build, cache, log)
+            state.save(cases={**state.data.get("cases", {}), name: asdict(o)})
+        if not rows:
+            log(HEADER.splitlines()[0])
+        log(o.row() + (f"  ERROR: {o.error}" if o.error else ""))
+        rows.append(o)
+    state.save(finished=True)
+    return rows
+
+
 def main(argv=None) -> int:
     from ..io.options import Parser, check_build, folder_to_write, positive_int
     p = Parser(prog="python3 -m soilbag stability", description=__doc__,
@@ -280,6 +340,8 @@ def main(argv=None) -> int:
     p.add_argument("--build", default=None)
     p.add_argument("--threshold", action="store_true",
                    help="measure the observed blow-up threshold of each case's prepared sample instead")
+    p.add_argument("--fresh", action="store_true",
+                   help="start again: ignore the restart points of an interrupted study in --out")
     a = p.parse_args(argv)
     check_build(p, a.build)
     out = Path(a.out).resolve() / a.size
@@ -298,13 +360,7 @@ def main(argv=None) -> int:
             print(lines[-1], flush=True)
         (out / "threshold.md").write_text("\n".join(lines) + "\n")
         return 0
-    cache: dict = {}
-    rows = []
-    for name in a.cases:
-        o = run_case(BY_NAME[name], a.size, out, a.np, a.build, cache)
-        print(HEADER.splitlines()[0] if not rows else "", end="\n" if not rows else "")
-        print(o.row() + (f"  ERROR: {o.error}" if o.error else ""), flush=True)
-        rows.append(o)
+    rows = run_cases(a.cases, a.size, out, a.np, a.build, a.fresh)
     summary = out / "summary.md"
     summary.write_text(f"# Stability cases ({a.size}, {a.np} ranks)\n\n{HEADER}\n" +
                        "\n".join(o.row() for o in rows) + "\n\n" +
