@@ -45,4 +45,8 @@ function(soilbag_add_pytests kind processors)
 endfunction()
 
 soilbag_add_pytests(styles 2)
+# style tests whose runs are all at 1 rank (one core each)
+foreach(name test_cyclic_resume test_stability_resume)
+  set_tests_properties(styles/${name} PROPERTIES PROCESSORS 1)
+endforeach()
 soilbag_add_pytests(postproc 1)

@@ -86,6 +86,11 @@ CASES = [
       eq_max="inf"),
     c("cyclic eq_stages 1.5", CYC, must("soilbag_cyclic", "eq_stages", "1.5", "an integer >= 1"), scene=True,
       eq_stages=1.5),
+    c("cyclic restart_every negative", CYC, must("soilbag_cyclic", "restart_every", "-1", "an integer >= 0"),
+      scene=True, restart_every=-1),
+    c("cyclic resume not a restart point", CYC, "soilbag_cyclic: resume = no/such/resume.in: not a restart point of "
+      "this deck (the file resume.in that a test with restart_every > 0 writes in its folder out)", R12, True,
+      resume="no/such/resume.in"),
     c("cyclic dt negative", CYC, must("soilbag_cyclic", "dt", "-1e-6", "a finite number >= 0"), scene=True, dt="-1e-6"),
     # the includes' variables (decks/lib: materials, plates), checked where the deck includes them
     # (after reading the data file; the cyclic test's after its restart file)
