@@ -191,8 +191,9 @@ def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
                 r.failed = False
                 target = r.text(_unquote(m.group(1)))
                 p = Path(target)
-                if p.name.startswith(".check_vars_"):
-                    continue        # the range checks' verdict (decks/lib/check_vars.sh), written at run time
+                if p.name.startswith((".check_vars_", ".resume_")):
+                    continue        # the range checks' verdict (decks/lib/check_vars.sh) or the resume state
+                    #                 (decks/lib/restart_point.sh), written at run time
                 if not p.is_absolute():
                     p = base / p
                 if r.failed or not p.exists():
