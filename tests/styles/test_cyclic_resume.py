@@ -29,7 +29,10 @@ from soilbag.io.readers import read_table
 from soilbag.io.runner import ROOT, run_deck
 
 DECK = ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic"
-TEST = {"cycles": 1, "rate": 3.84e5, "restart_every": 2, "snapshots": 1}
+# continuous loading (no equilibrium holds): the bookkeeping compared row by row below assumes a
+# program on time; under the deck's default equilibrium control a hold ends where the resumed run's
+# own (round-off-different) equilibrium is reached, so its later rows shift in time as a twin's do
+TEST = {"cycles": 1, "rate": 3.84e5, "restart_every": 2, "snapshots": 1, "eq_ratio": 0, "eq_stages": 1}
 BOOKKEEPING = ["t[s]", "step[-]", "cycle[-]", "phase[-]", "progress[-]", "target[N/m]"]
 PHYSICS = ["F_top[N/m]", "F_floor[N/m]", "strain[-]", "T_mean[N/m]", "L[m]", "area[m^2]", "syy_M[Pa]",
            "E_diss[J/m]"]

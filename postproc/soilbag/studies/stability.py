@@ -79,10 +79,13 @@ SIZES = {
     "small": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
               "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
               "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 4.8e4, "snapshots": 1}},
-    # the test suite's short program: the small sample, one cycle at six times the rate
+    # the test suite's short program: the small sample, one cycle at six times the rate, loaded
+    # continuously (the deck's 4 load increments held to equilibrium would be shorter than the
+    # ramps' smoothing at this rate; the cases test the time step and the stiffness, not the holds)
     "quick": {"geometry": {"B": 0.12, "H": 0.05, "count": 30},
               "prep": {"stage_steps": 2000, "tol": 1e-3, "relax_max": 3},
-              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 2.88e5, "snapshots": 1}},
+              "test": {"preload": 240, "fmin": 240, "fmax": 7200, "cycles": 1, "rate": 2.88e5, "snapshots": 1,
+                       "eq_ratio": 0, "eq_stages": 1}},
     "full": {"geometry": {}, "prep": {}, "test": {"preload": 800, "fmin": 800, "fmax": 24000, "cycles": 1,
                                                   "snapshots": 1}},
 }
