@@ -24,6 +24,8 @@ NUMERICAL = ("noise", "dt", "rate", "servo")
 
 
 INTRO = """
+**Since 2026-12-17** the cyclic deck loads under equilibrium control by default (load increments and turning points held to a force ratio of 1e-4: [quasistatic.md](quasistatic.md), which also gives the errors of that default); every run of this page loads continuously (the study pins `eq_ratio 0 eq_stages 1`), so its numbers are those of the continuous loading.
+
 How accurate is a cyclic run for the time it costs? The study sweeps the
 numerical knobs of the test one at a time around the deck's defaults (the
 *base*: time step 0.5 of the critical one, loading rate 2.4e4 N/s per metre,
