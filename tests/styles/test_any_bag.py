@@ -29,7 +29,11 @@ SIGMA_MAX = 30000.0
 PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-3, "relax_max": 150}
 # one fast cycle (about 6 blocks of 10000 steps); the forced leak runs all max_blocks (its plate never reaches the
 # preload: the soft bag gives way), its first soil disk out after about 7 blocks at 2 ranks
-TEST = {"sigma_max": SIGMA_MAX, "hold_peak": 0.05, "every": 1000, "max_blocks": 11, "vmax": 0.5}
+# continuous loading: this test follows the geometry through every step in a few blocks (max_blocks);
+# the deck's default equilibrium holds would need several times the steps, and the default program
+# is run by test_soilbag_paper in both engines
+TEST = {"sigma_max": SIGMA_MAX, "hold_peak": 0.05, "every": 1000, "max_blocks": 11, "vmax": 0.5, "eq_ratio": 0,
+        "eq_stages": 1}
 LEAK_PB_KN = 3e5         # 1/330 of the paper's bonds: the plate squeezes soil through the opened gaps
 
 

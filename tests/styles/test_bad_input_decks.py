@@ -86,6 +86,9 @@ CASES = [
       eq_max="inf"),
     c("cyclic eq_stages 1.5", CYC, must("soilbag_cyclic", "eq_stages", "1.5", "an integer >= 1"), scene=True,
       eq_stages=1.5),
+    c("cyclic increments shorter than smooth", CYC, "soilbag_cyclic: eq_stages = 4 load increments from fmin = 400 "
+      "to fmax = 6000 N/m at rate = 1e6 N/s per m are shorter than the ramps smoothing smooth = 0.02 s: lower rate or "
+      "eq_stages, or shorten smooth", R12, True, rate="1e6", fmin=400, fmax=6000, preload=400),
     c("cyclic strips 2", CYC, must("soilbag_cyclic", "strips", "2", "one of 0, 1"), scene=True, strips=2),
     c("cyclic restart_every negative", CYC, must("soilbag_cyclic", "restart_every", "-1", "an integer >= 0"),
       scene=True, restart_every=-1),
