@@ -3,6 +3,7 @@
     run        the paper's cyclic test end to end (the main job, ``make run``), any bag
     generate   write a bag (or a stack of bags, or a biaxial sample) as a LIGGGHTS data file
                with its scene description
+    assemble   place prepared bags in a layout: a column, a wall, a foundation (structures)
     post       tables, figures, report and summary.json of a run folder
     compare    runs side by side: metrics with differences, overlaid figures, what differs
     deck       run one deck through the driver under mpirun, here
@@ -21,6 +22,8 @@ COMMANDS = {
     "run": ("soilbag.studies.paper", "the paper's cyclic test end to end, any bag (the main job, make run)"),
     "generate": ("soilbag.io.generator", "write a bag, a stack of bags or a biaxial sample as a data file, "
                  "with its scene description"),
+    "assemble": ("soilbag.io.assembly", "place prepared bags in a layout: a column, a wall in running bond, a "
+                 "foundation (structures of many bags)"),
     "post": ("soilbag.presentation.post", "tables, figures, report and summary.json of one run folder"),
     "compare": ("soilbag.presentation.compare", "runs side by side: metrics with differences, overlaid "
                 "figures, what differs between their scenes and variables"),

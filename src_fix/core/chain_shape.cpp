@@ -67,6 +67,30 @@ bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string 
   return true;
 }
 
+bool parse_length_list(const std::string &text, std::vector<double> &lengths, std::string &error) {
+  std::istringstream lines(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    std::istringstream words(line);
+    std::string w;
+    while (words >> w) {
+      char *end = nullptr;
+      errno = 0;
+      const double v = std::strtod(w.c_str(), &end);
+      if (end == w.c_str() || *end != '\0' || errno != 0 || !std::isfinite(v) || !(v > 0.0)) {
+        error = "line " + std::to_string(number) + ": '" + w + "' is not a finite length > 0";
+        return false;
+      }
+      lengths.push_back(v);
+    }
+  }
+  return true;
+}
+
 std::string chain_problem(const std::vector<long> &ids, bool closed) {
   const size_t need = closed ? 3 : 2;
   if (ids.size() < need)

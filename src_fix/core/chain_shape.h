@@ -41,6 +41,11 @@ bool inside_polygon(const double *p, int n, int stride, double x, double y);
 /// ("line 3: 'abc' is not a positive integer atom ID").
 bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string &error);
 
+/// Reference lengths from text: whitespace-separated finite numbers > 0, '#'
+/// starts a comment to the end of the line.  On failure returns false and sets
+/// `error` ("line 2: '-1' is not a finite length > 0").
+bool parse_length_list(const std::string &text, std::vector<double> &lengths, std::string &error);
+
 /// What is wrong with a chain's list of IDs ("" if nothing): too few atoms for
 /// an open (2) or closed (3) chain, an ID listed twice.
 std::string chain_problem(const std::vector<long> &ids, bool closed);

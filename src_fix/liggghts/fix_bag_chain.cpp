@@ -178,6 +178,20 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       args.need(iarg, narg, 1, key, "a file path");
       leak_file_ = arg[iarg + 1];
       iarg += 2;
+    } else if (!std::strcmp(key, "lengths")) {
+      args.need(iarg, narg, 1, key, "the path of a file of reference lengths, one per bond");
+      lengths_file_ = arg[iarg + 1];
+      const std::string text = read_text(lengths_file_, "keyword 'lengths': cannot read the reference lengths file");
+      std::string error;
+      lengths_given_.clear();
+      if (!core::parse_length_list(text, lengths_given_, error))
+        fail("keyword 'lengths': reference lengths file '" + lengths_file_ + "', " + error);
+      iarg += 2;
+    } else if (!std::strcmp(key, "chains_file")) {
+      args.need(iarg, narg, 2, key, "'N path' (a row per chain every N steps)");
+      chains_every_ = static_cast<int>(args.integer(arg[iarg + 1], "keyword 'chains_file'", 1, soilbag::kMaxInt));
+      chains_file_ = arg[iarg + 2];
+      iarg += 3;
     } else if (!std::strcmp(key, "leak_action")) {
       args.need(iarg, narg, 1, key, "'warn' or 'error'");
       const char *v = arg[iarg + 1];
@@ -213,6 +227,10 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   if (chain_ids.empty()) fail("needs at least one 'chain ids first last closed|open' or 'chain file path closed|open'");
   if (!leak_file_.empty() && leak_every_ == 0) fail("keyword 'leak_file' needs the leak check (keyword 'leak N group-ID')");
 
+  if (!lengths_file_.empty())
+    for (size_t c = 0; c < chains_.size(); ++c)
+      if (chains_[c].length > 0.0)
+        fail("chain " + std::to_string(c + 1) + " has 'length' and keyword 'lengths' gives every bond's: give one");
   // topology: flat atom list, bonds in chain order
   std::unordered_map<long, int> chain_of;
   for (size_t c = 0; c < chain_ids.size(); ++c) {
@@ -242,6 +260,11 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   }
 
   check_other_chains();
+  if (!lengths_file_.empty() && lengths_given_.size() != bonds_.size())
+    fail("keyword 'lengths': the file '" + lengths_file_ + "' gives " + std::to_string(lengths_given_.size()) +
+         " reference length(s), but the chains have " + std::to_string(bonds_.size()) +
+         " bonds (one length per bond, in bond order: chain by chain as given, atoms 1-2, 2-3, ..., and the "
+         "closing bond of a closed chain)");
 
   // every chain atom must exist once and be in the group; reference lengths
   const std::vector<double> g = gather_atoms();
@@ -263,7 +286,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     for (int k = 0; k < 3; ++k) d[k] = g[7 * bonds_[b].pb + k] - g[7 * bonds_[b].pa + k];
     min_image(d);
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    const double given = chains_[bonds_[b].chain].length;
+    const double given = lengths_given_.empty() ? chains_[bonds_[b].chain].length : lengths_given_[b];
     r0_[b] = given > 0.0 ? given : r;
     lengths[b] = r;
     if (!(r > 0.0)) fail(bond_name(b) + ": the two atoms are at the same position");
@@ -286,7 +309,7 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   }
   for (size_t b = 0; b < bonds_.size(); ++b) {
     const double r = lengths[b];
-    const double given = chains_[bonds_[b].chain].length;
+    const double given = lengths_given_.empty() ? chains_[bonds_[b].chain].length : lengths_given_[b];
     const double contact = g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3];
     const double typical = std::max(median[bonds_[b].chain], given);
     const double limit = kNeighbourFactor * std::max(contact, typical);
@@ -344,8 +367,32 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
     MPI_Bcast(&ok, 1, MPI_INT, 0, world);
     if (!ok) fail("keyword 'leak_file': cannot open '" + leak_file_ + "' for writing");
   }
+  if (!chains_file_.empty()) {
+    int ok = 1;
+    if (comm->me == 0) {
+      chains_fp_ = std::fopen(chains_file_.c_str(), "w");
+      if (!chains_fp_) ok = 0;
+      else {
+        std::fprintf(chains_fp_,
+                     "# fix bag/chain %s: every chain (bag) every %d steps; tension over its intact bonds; L, L0: its "
+                     "length and reference length; strain (L - L0)/L0; width, height, area, centre: of the polygon "
+                     "of its particle centres; broken, slack: bond counts\n"
+                     "# step[-] chain[-] T_mean[N/m] T_min[N/m] T_max[N/m] L[m] L0[m] strain[-] width[m] height[m] "
+                     "area[m^2] xc[m] yc[m] broken[-] slack[-]\n",
+                     id, chains_every_);
+        std::fflush(chains_fp_);
+      }
+    }
+    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+    if (!ok) fail("keyword 'chains_file': cannot open '" + chains_file_ + "' for writing");
+  }
+  if (leak_every_ > 0 || chains_every_ > 0) {
+    // end_of_step every gcd of the two intervals; each output checks its own
+    int a = leak_every_ > 0 ? leak_every_ : chains_every_, b = chains_every_ > 0 ? chains_every_ : leak_every_;
+    while (b) { const int t = a % b; a = b; b = t; }
+    nevery = a;
+  }
   if (leak_every_ > 0) {
-    nevery = leak_every_;
     in_chain_.assign(*std::max_element(atoms_.begin(), atoms_.end()) + 1, 0);
     for (int tag : atoms_) in_chain_[tag] = 1;
   }
@@ -396,18 +443,41 @@ FixBagChain::~FixBagChain() {
   memory->destroy(slots_);
   if (array_local) memory->destroy(array_local);
   if (leak_fp_) std::fclose(leak_fp_);
+  if (chains_fp_) std::fclose(chains_fp_);
 }
 
-int FixBagChain::setmask() { return PRE_FORCE | (leak_every_ > 0 ? END_OF_STEP : 0); }
+int FixBagChain::setmask() { return PRE_FORCE | (leak_every_ > 0 || chains_every_ > 0 ? END_OF_STEP : 0); }
 
 void FixBagChain::fail(const std::string &msg) const {
   soilbag::StyleArgs(lmp, "Fix", "bag/chain", id).fail(msg);
 }
 
 // `chain ids first last closed|open [length L]` or `chain file path closed|open [length L]`
+// The text of a file read on rank 0 and broadcast; fails (collectively) with
+// `what` and the path when it cannot be read.
+std::string FixBagChain::read_text(const std::string &path, const std::string &what) const {
+  std::string text;
+  int ok = 1;
+  if (comm->me == 0) {
+    std::ifstream in(path);
+    if (!in) ok = 0;
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+  if (!ok) fail(what + " '" + path + "'");
+  long size = static_cast<long>(text.size());
+  MPI_Bcast(&size, 1, MPI_LONG, 0, world);
+  text.resize(size);
+  if (size > 0) MPI_Bcast(&text[0], static_cast<int>(size), MPI_CHAR, 0, world);
+  return text;
+}
+
 void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids) {
   const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
-  const std::string usage = "'ids first last closed|open' or 'file path closed|open'";
+  const std::string usage = "'ids first last closed|open' or 'file path closed|open' (then optionally "
+                            "'length L')";
   args.need(iarg, narg, 1, "chain", usage);
   const std::string label = "chain " + std::to_string(ids.size() + 1);
   std::vector<long> list;
@@ -435,21 +505,7 @@ void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::
   } else if (!std::strcmp(arg[iarg + 1], "file")) {
     args.need(iarg, narg, 3, "chain", usage);
     const char *path = arg[iarg + 2];
-    std::string text;
-    int ok = 1;
-    if (comm->me == 0) {
-      std::ifstream in(path);
-      if (!in) ok = 0;
-      std::stringstream ss;
-      ss << in.rdbuf();
-      text = ss.str();
-    }
-    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
-    if (!ok) fail(label + ": cannot read the ID file '" + std::string(path) + "'");
-    long size = static_cast<long>(text.size());
-    MPI_Bcast(&size, 1, MPI_LONG, 0, world);
-    text.resize(size);
-    MPI_Bcast(&text[0], static_cast<int>(size), MPI_CHAR, 0, world);
+    const std::string text = read_text(path, label + ": cannot read the ID file");
     std::string error;
     if (!core::parse_id_list(text, list, error)) fail(label + ": ID file '" + std::string(path) + "', " + error);
     next = iarg + 3;
@@ -665,7 +721,25 @@ void FixBagChain::init_leak_check() {
                                                : g[7 * bonds_[b].pa + 3] + g[7 * bonds_[b].pb + 3] + dmin;
 }
 
-void FixBagChain::end_of_step() { check_leaks(); }
+void FixBagChain::end_of_step() {
+  const bigint step = update->ntimestep;
+  if (leak_every_ > 0 && step % leak_every_ == 0) check_leaks();
+  if (chains_every_ > 0 && step % chains_every_ == 0) write_chains();
+}
+
+// One row per chain (collective: the statistics gather the chains).
+void FixBagChain::write_chains() {
+  ensure_stats();
+  if (comm->me != 0 || !chains_fp_) return;
+  for (int c = 0; c < chain_count(); ++c) {
+    const double *v = &vector_[chain_count() > 1 ? kBlock * (c + 1) : 0];
+    std::fprintf(chains_fp_, "%ld %d %.10g %.10g %.10g %.12g %.12g %.10g %.10g %.10g %.10g %.10g %.10g %d %d\n",
+                 static_cast<long>(update->ntimestep), c + 1, v[kTMean], v[kTMin], v[kTMax], v[kLength], v[kLength0],
+                 v[kLength0] > 0.0 ? v[kDeltaL] / v[kLength0] : 0.0, v[kWidth], v[kHeight], v[kArea], v[kXc],
+                 v[kYc], static_cast<int>(v[kBrokenCount]), static_cast<int>(v[kSlackCount]));
+  }
+  std::fflush(chains_fp_);
+}
 
 void FixBagChain::check_leaks() {
   // this rank's findings: atoms (ID, x, y) and bonds (index, length, midpoint x, y); the largest strain

@@ -148,6 +148,12 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   double leak_count_[kLeakEntries];
   std::string leak_file_;          // per-event records (keyword leak_file; "": none)
   FILE *leak_fp_;                  // open on rank 0
+  std::string lengths_file_;          // keyword 'lengths': every bond's reference length from a file
+  std::vector<double> lengths_given_;  // (bond order), empty: none
+  int chains_every_ = 0;           // keyword 'chains_file N path': per-chain table every N steps (0: none)
+  std::string chains_file_;
+  FILE *chains_fp_ = nullptr;      // open on rank 0
+  void write_chains();
   bool three_d_;
   std::vector<std::string> segment_args_;  // keyword 'segments': its law, for fix bag/chain/segments
   bool creating_segments_;
@@ -167,6 +173,7 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   int local_index(int tag) const;
   int find_slot(int i, int bond) const;
   void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
+  std::string read_text(const std::string &path, const std::string &what) const;
   void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
   void min_image(double *d) const;
   std::string bond_name(int b) const;

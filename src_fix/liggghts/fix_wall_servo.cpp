@@ -262,6 +262,16 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
       if (domain->dimension != 3) fail("keyword 'area' is for 3D; use 'length' in 2D");
       area = args.number(val, "area");
       if (!(area > 0.0)) fail(std::string("area must be > 0, got ") + val);
+    } else if (!std::strcmp(key, "extent")) {
+      if (domain->dimension != 2) fail("keyword 'extent' is for 2D (a wall of finite length along the other axis)");
+      if (iarg + 2 >= narg) fail("keyword 'extent' needs two values: lo hi (m)");
+      extent_lo_ = args.number(val, "extent lo");
+      extent_hi_ = args.number(arg[iarg + 2], "extent hi");
+      if (!(extent_hi_ > extent_lo_))
+        fail(std::string("extent needs lo < hi, got ") + val + " " + arg[iarg + 2]);
+      has_extent_ = true;
+      extent_axis_ = axis_ == 0 ? 1 : 0;
+      ++iarg;  // (two values)
     } else if (!std::strcmp(key, "contact_point")) {
       if (!std::strcmp(val, "mid")) lever_rule_ = core::LeverArm::kMidOverlap;
       else if (!std::strcmp(val, "wall")) lever_rule_ = core::LeverArm::kWallPlane;
@@ -302,6 +312,7 @@ void FixWallServo::parse_keywords(int iarg, int narg, char **arg) {
     if (!problem.empty()) fail("servo program: " + problem);
     program_ = core::LoadProgram(prog);
   }
+  if (has_extent_ && !(length > 0.0)) length = extent_hi_ - extent_lo_;  // the stress of the finite wall
   if (length > 0.0) { area_ = length; area_from_box_ = false; }  // 2D: length x 1 m of thickness
   if (area > 0.0) { area_ = area; area_from_box_ = false; }
 }
@@ -533,7 +544,7 @@ void FixWallServo::add_stiffness(std::vector<core::ParticleRows> &rows, double r
   const int *mask = atom->mask, *type = atom->type;
   const core::SpringRef ref{core::SpringKind::kWall, source, 0};
   for (int i = 0; i < atom->nlocal; ++i) {
-    if (!(mask[i] & groupbit)) continue;
+    if (!(mask[i] & groupbit) || !in_extent(x[i], reach)) continue;
     if (!(side_ * (x[i][axis_] - pos_) - radius[i] < reach)) continue;
     const core::WallContactLaw &law = law_[type[i]];
     const core::LinkBlocks k = core::link_blocks(law.kn, law.kt, radius[i], 0.0);
@@ -653,6 +664,16 @@ void FixWallServo::build_candidates() {
   candidates_.clear();
   for (int i = 0; i < atom->nlocal; ++i) {
     if (!(mask[i] & groupbit)) continue;
+    if (has_extent_ && !in_extent(x[i], 0.0)) {
+      // beside a footing (a wall of finite extent): a candidate when it could reach the footing's
+      // corner or side face before the next rebuild (it may be on the far side of the base plane)
+      const double dt = x[i][extent_axis_] < extent_lo_ ? extent_lo_ - x[i][extent_axis_]
+                                                         : x[i][extent_axis_] - extent_hi_;
+      const double d = std::max(0.0, side_ * (x[i][axis_] - pos_));
+      if (!std::isfinite(dt + d)) non_finite_position(i);
+      if (std::sqrt(dt * dt + d * d) - radius[i] < reach) candidates_.push_back(i);
+      continue;
+    }
     const double d = side_ * (x[i][axis_] - pos_);
     if (!(d > 0.0) && !std::isfinite(d)) non_finite_position(i);
     if (!(d > 0.0))
@@ -681,6 +702,10 @@ void FixWallServo::compute_contacts(bool in_setup) {
   const int ax = axis_;
   core::WallContactForce c;
   for (const int i : candidates_) {
+    if (has_extent_ && !in_extent(x[i], 0.0)) {
+      footing_side_contact(i, in_setup, c);
+      continue;
+    }
     const double d = side_ * (x[i][ax] - pos_);
     if (!(d > 0.0) && !std::isfinite(d)) non_finite_position(i);
     if (!(d > 0.0))
@@ -713,6 +738,49 @@ void FixWallServo::compute_contacts(bool in_setup) {
     local_[kKc] += law.kn;
     local_[kCc] += core::wall_dashpot(law, rmass[i]);
   }
+}
+
+// A particle beside a footing (keyword 'extent'): the footing is a rigid body, its base on the
+// wall plane between lo and hi and its sides rising from the base's ends away from the particles.
+// The nearest point of the body to the centre is the base's end (the corner) when the centre is on
+// the particles' side of the base plane, else the side face at the same height; the contact acts
+// along the line from that point to the centre.  The wall's force F is the component along its
+// axis (towards the particles' side) of what the particle exerts on it (a side face's friction).
+void FixWallServo::footing_side_contact(int i, bool in_setup, core::WallContactForce &c) {
+  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  const int ax = axis_, et = extent_axis_;
+  const double edge = x[i][et] < extent_lo_ ? extent_lo_ : extent_hi_;
+  const double dt = x[i][et] - edge;                       // from the edge to the centre, along the extent
+  const double d = std::max(0.0, side_ * (x[i][ax] - pos_));  // height above the base plane (0 beside the body)
+  const double dist = std::sqrt(dt * dt + d * d);
+  if (!(dist < atom->radius[i])) {
+    shear_[i][0] = shear_[i][1] = shear_[i][2] = 0.0;
+    return;
+  }
+  if (!(dist > 0.0)) non_finite_position(i);
+  double n[3] = {0.0, 0.0, 0.0};
+  n[et] = dt / dist;
+  n[ax] = side_ * d / dist;
+  double vrel[3] = {v[i][0], v[i][1], v[i][2]};
+  vrel[ax] -= vel_;
+  const core::WallContactLaw &law = law_[atom->type[i]];
+  const core::WallParticle p{dist, atom->radius[i], atom->rmass[i], vrel, omega[i]};
+  core::wall_contact(law, n, p, lever_rule_, update->dt, !in_setup, shear_[i], c);
+  ContactRecord rec;
+  rec.i = i;
+  for (int k = 0; k < 3; ++k) {
+    rec.f[k] = c.fn * n[k] + c.ft[k];
+    rec.xc[k] = x[i][k] - c.lever * n[k];
+    f[i][k] += rec.f[k];
+    torque[i][k] += c.torque[k];
+  }
+  contacts_.push_back(rec);
+  local_[kFn] += side_ * rec.f[ax];  // the particle pushes the wall by -rec.f
+  for (int k = 0; k < 3; ++k)
+    if (k != ax) local_[kFtx + k] -= rec.f[k];
+  local_[kCount] += 1.0;
+  local_[kKc] += law.kn * n[ax] * n[ax];  // the contact's stiffness along the axis
+  local_[kCc] += core::wall_dashpot(law, atom->rmass[i]) * n[ax] * n[ax];
 }
 
 void FixWallServo::reduce() {

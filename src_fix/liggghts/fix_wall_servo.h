@@ -95,6 +95,15 @@ class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource
   soilbag::core::LoadProgram program_;
   double area_;              // loaded area of the stress (2D: length x 1 m)
   bool area_from_box_;
+  // keyword 'extent lo hi' (2D): the wall touches only particles whose centre lies in [lo, hi] along
+  // the other in-plane axis (a footing's base); has_extent_ false: the whole plane
+  bool has_extent_ = false;
+  double extent_lo_ = 0.0, extent_hi_ = 0.0;
+  int extent_axis_ = 0;
+  void footing_side_contact(int i, bool in_setup, soilbag::core::WallContactForce &c);
+  bool in_extent(const double *xi, double margin) const {
+    return !has_extent_ || (xi[extent_axis_] >= extent_lo_ - margin && xi[extent_axis_] <= extent_hi_ + margin);
+  }
   soilbag::core::LeverArm lever_rule_;
   std::vector<soilbag::core::WallContactLaw> law_;  // index = atom type
 

@@ -313,8 +313,35 @@ RENUMBERED = [
 ]
 
 
+# The keywords of the structures (issue 15): the footing's extent, the bonds' reference lengths
+# from a file, the per-chain table
+STRUCTURES = [
+    case("wall extent lo = hi", W, "Fix wall/servo w: extent needs lo < hi, got 0.1 0.1",
+         args="y 0.04 below kn 1e6 fixed extent 0.1 0.1"),
+    case("wall extent hi inf", W, fin("Fix wall/servo w", "extent hi", "inf"),
+         args="y 0.04 below kn 1e6 fixed extent -0.1 inf"),
+    case("wall extent one value", W, "Fix wall/servo w: keyword 'extent' needs two values: lo hi (m)",
+         args="y 0.04 below kn 1e6 fixed extent 0.1"),
+    case("bag lengths no file", B, "Fix bag/chain bag: keyword 'lengths': cannot read the reference lengths file "
+         "'nosuch.r0'", args=CHAIN + " lengths nosuch.r0"),
+    case("bag lengths count", B, ("Fix bag/chain bag: keyword 'lengths': the file 'two.r0' gives 2 reference "
+         "length(s), but the chains have 1 bonds",), args=CHAIN + " lengths two.r0",
+         files={"two.r0": b"# r0\n0.005\n0.005\n"}),
+    case("bag lengths negative", B, "Fix bag/chain bag: keyword 'lengths': reference lengths file 'neg.r0', line 2: "
+         "'-0.005' is not a finite length > 0", args=CHAIN + " lengths neg.r0", files={"neg.r0": b"# r0\n-0.005\n"}),
+    case("bag lengths nan", B, "line 1: 'nan' is not a finite length > 0", args=CHAIN + " lengths nan.r0",
+         files={"nan.r0": b"nan\n"}),
+    case("bag length and lengths", B, "Fix bag/chain bag: chain 1 has 'length' and keyword 'lengths' gives every "
+         "bond's: give one", args="1e8 1e7 chain ids 1 2 open length 0.005 lengths one.r0",
+         files={"one.r0": b"0.005\n"}),
+    case("bag chains_file 0", B, ("Fix bag/chain bag", "keyword 'chains_file'", "0"), args=CHAIN + " chains_file 0 c.txt"),
+    case("bag chains_file unwritable", B, "Fix bag/chain bag: keyword 'chains_file': cannot open "
+         "'/nonexistent/c.txt' for writing", args=CHAIN + " chains_file 100 /nonexistent/c.txt", ranks=(1, 2)),
+]
+
+
 TABLES = {"non-finite numbers": NON_FINITE, "integer wrap": WRAPS, "variables": VARIABLES, "guard": GUARDS,
-          "duplicates and conflicts": DUPLICATES, "renumbered chains": RENUMBERED}
+          "duplicates and conflicts": DUPLICATES, "renumbered chains": RENUMBERED, "structures": STRUCTURES}
 
 
 def test_every_bad_input_stops_with_its_message(tmp_path, restart_file):

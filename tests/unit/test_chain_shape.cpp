@@ -82,6 +82,22 @@ TEST(ChainIds, RejectsBadTokens) {
   EXPECT_FALSE(parse_id_list("2.5", ids, err));
 }
 
+TEST(ChainLengths, ParsesWithComments) {
+  std::vector<double> l;
+  std::string err;
+  ASSERT_TRUE(parse_length_list("# r0 [m]\n5.0e-3 0.00499 # tail\n\n1\n", l, err)) << err;
+  EXPECT_EQ(l, (std::vector<double>{5.0e-3, 0.00499, 1.0}));
+}
+
+TEST(ChainLengths, RejectsNonPositiveAndNonFinite) {
+  for (const char *bad : {"0", "-1e-3", "inf", "nan", "1e-3x", "1e999"}) {
+    std::vector<double> l;
+    std::string err;
+    EXPECT_FALSE(parse_length_list(std::string("1e-3\n") + bad, l, err)) << bad;
+    EXPECT_EQ(err, std::string("line 2: '") + bad + "' is not a finite length > 0");
+  }
+}
+
 TEST(ChainIds, ChainProblems) {
   EXPECT_EQ(chain_problem({1, 2}, false), "");
   EXPECT_EQ(chain_problem({1}, false), "an open chain needs at least 2 atoms, got 1");

@@ -79,7 +79,15 @@ class Scene:
     box: list[list[float]]           # xlo xhi, ylo yhi, zlo zhi
     atoms: int
     written_by: dict = field(default_factory=dict)
+    # an assembly of prepared bags (python3 -m soilbag assemble, soilbag.io.assembly): its layout
+    # (each bag's centre, source, symmetry, chain and soil IDs), else None (the generator's stack)
+    layout: dict | None = None
+    # the file of every bond's reference length (relative to the scene's folder; fix bag/chain
+    # keyword 'lengths'), else None (the bonds' lengths when the fix is defined)
+    chain_lengths: str | None = None
     source: Path | None = None       # where it was read from
+
+    OPTIONAL = ("written_by", "layout", "chain_lengths")
 
     # --- geometry (paper Eqs. 8-9) ---------------------------------------------------------
     @property
@@ -106,8 +114,17 @@ class Scene:
         return self.stadium().area
 
     def stadium(self, k: int = 0) -> Stadium:
-        """The centreline of bag k (0: the lowest)."""
+        """The centreline of bag k (0: the lowest; an assembly's bags in its layout's order) as
+        generated (an assembly's bags are prepared copies: their actual outline is the chain's)."""
+        if self.layout:
+            b = self.layout["bags"][k]
+            return Stadium(self.B, self.H, b["xc[m]"], b["yc[m]"])
         return Stadium(self.B, self.H, self.xc, self.yc + k * self.pitch)
+
+    @property
+    def prepared(self) -> bool:
+        """An assembly of prepared bags (not to be grown by decks/sample_prep)."""
+        return bool(self.layout)
 
     def inner(self, k: int = 0) -> Stadium:
         """The bag's inner boundary: the centreline offset inward by d_bag/2."""
@@ -119,7 +136,13 @@ class Scene:
                 and math.isclose(self.d_bag, 0.005) and self.n_bag == 180)
 
     def describe(self) -> str:
-        stack = f"a stack of {self.nbags} bags" if self.nbags > 1 else "one bag"
+        if self.layout:
+            L = self.layout
+            stack = (f"an assembly of {self.nbags} prepared bags ({L['courses']} course(s) of {L['per_course']}, "
+                     f"{L['bond']} bond, batter {L['batter[deg]']:g} deg, gap {L['gap[m]']:g} m, "
+                     f"{len(L['sources'])} source(s))")
+        else:
+            stack = f"a stack of {self.nbags} bags" if self.nbags > 1 else "one bag"
         return (f"{stack}, B = {self.B:g} m, H = {self.H:g} m (r0 = {self.r0:g} m, l0 = {self.l0:g} m), "
                 f"{self.n_bag} bag particles of {1e3 * self.d_bag:g} mm and {self.n_bonds} bonds per bag, "
                 f"{self.soil_count} soil disks per bag, seed {self.seed}")
@@ -128,6 +151,9 @@ class Scene:
     def to_json(self) -> dict:
         d = asdict(self)
         d.pop("source")
+        for k in ("layout", "chain_lengths"):
+            if d[k] is None:
+                d.pop(k)
         d["chains"] = [list(c) for c in self.chains]
         d["soil_d_final"] = list(self.soil_d_final)
         out = {"format": FORMAT,
@@ -145,7 +171,7 @@ class Scene:
             raise SceneError(f"{source}: not a soilbag scene description (format {d.get('format')!r}, "
                              f"expected {FORMAT!r})")
         names = {f for f in cls.__dataclass_fields__ if f != "source"}
-        missing = sorted(n for n in names if n not in d and n != "written_by")
+        missing = sorted(n for n in names if n not in d and n not in cls.OPTIONAL)
         if missing:
             raise SceneError(f"{source}: scene description without {', '.join(missing)}")
         kw = {n: d[n] for n in names if n in d}
@@ -185,6 +211,20 @@ class Scene:
                  "# on the command line gives it another value."]
         for name, value, what in v:
             lines.append(f"variable scene_{name} string {_num(value)}   # {what}")
+        # (index style: a deck may define it as 0 before, for scene.in files written before it existed)
+        lines.append(f"variable scene_prepared index {int(self.prepared)}   # 1: an assembly of prepared bags "
+                     "(python3 -m soilbag assemble) [-]")
+        if self.chain_lengths:
+            lines.append(f"variable scene_lengths string ${{scenedir}}/{self.chain_lengths}   # every bond's "
+                         "reference length (fix bag/chain keyword lengths)")
+        if self.layout:
+            xmin, xmax, ymin, ymax = self.layout["extent[m]"]
+            lines += [f"variable scene_xmin string {_num(xmin)}   # the assembly's extent (particle edges) [m]",
+                      f"variable scene_xmax string {_num(xmax)}",
+                      f"variable scene_ymin string {_num(ymin)}",
+                      f"variable scene_ymax string {_num(ymax)}",
+                      f"variable scene_courses string {self.layout['courses']}   # courses of the layout [-]",
+                      f"variable scene_per_course string {self.layout['per_course']}   # bags per course [-]"]
         lines += [f'variable scene_chains string "{spec}"',
                   f"variable scene_materials string {self.materials}",
                   f"variable scene_data string ${{scenedir}}/{self.data}",
@@ -215,7 +255,7 @@ def _num(v) -> str:
     return repr(float(v))
 
 
-def provenance(argv: list[str] | None) -> dict:
+def provenance(argv: list[str] | None, command: str = "python3 -m soilbag generate") -> dict:
     """Who wrote a scene: the command line, the date, the package's commit."""
     args = sys.argv[1:] if argv is None else list(argv)
     commit = ""
@@ -225,7 +265,7 @@ def provenance(argv: list[str] | None) -> dict:
                                 text=True, timeout=10).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         pass
-    return {"command": "python3 -m soilbag generate " + " ".join(shlex.quote(a) for a in args),
+    return {"command": command + " " + " ".join(shlex.quote(a) for a in args),
             "date": time.strftime("%Y-%m-%d %H:%M:%S"), "commit": commit}
 
 

@@ -1,0 +1,121 @@
+"""A small structure of soilbags (issue 15): two small bags prepared (decks/sample_prep),
+placed five times as a wall of two courses in running bond (python3 -m soilbag assemble), settled
+under gravity on the floor of decks/soilbag_structure at 1 and 2 ranks, and loaded by a strip
+footing at 1 rank.
+
+Independent answers: the floor carries the weight (static equilibrium: floor force = g sum(m)
+within 1 %, and with the footing's force at its peak hold); every soil disk stays in its bag;
+the per-bag outputs of fix bag/chain (bags.txt) equal the mean over that chain's bonds of the
+per-bond local data; the bags carry their prepared tension from the first step (the reference
+lengths from the assembly: a bag restarted at zero tension would show a mean tension near 0
+at the first output); the per-bag outputs at 2 ranks, where chains cross the rank boundary,
+equal those at 1 rank in the first steps (before the chaos of the contacts grows round-off).
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from soilbag.io.readers import read_dump, read_table
+from soilbag.io.runner import ROOT, run_deck
+from soilbag.io.scene import load as load_scene
+
+GEN = ["--B", "0.2", "--H", "0.06", "--count", "100"]
+PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4}
+SETTLE = {"every": 100, "settle_max": 150, "tol": 1e-3}
+DECK = ROOT / "decks/soilbag_structure/in.soilbag_structure"
+
+
+@pytest.fixture(scope="module")
+def structure(tmp_path_factory):
+    base = tmp_path_factory.mktemp("structure")
+    sources = []
+    for seed in (1, 2):
+        src = base / f"prep{seed}"
+        subprocess.run([sys.executable, "-m", "soilbag", "generate", "--out", str(src / "bag.data"), *GEN,
+                        "--seed", str(seed)], check=True, capture_output=True)
+        run_deck(ROOT / "decks/sample_prep/in.sample_prep", src, np=1, timeout=600,
+                 variables={"libdir": ROOT / "decks/lib", "out": src, **PREP})
+        sources.append(src)
+    wall = base / "wall"
+    subprocess.run([sys.executable, "-m", "soilbag", "assemble", "--from", *map(str, sources), "--courses", "2",
+                    "--per-course", "3", "--bond", "running", "--gap", "0.001", "--seed", "4",
+                    "--out", str(wall / "structure.data")], check=True, capture_output=True)
+    return base, wall
+
+
+def settle(base, wall, np_):
+    out = base / f"settle_np{np_}"
+    res = run_deck(DECK, out, np=np_, timeout=600,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, **SETTLE})
+    assert "DONE soilbag_structure: 5 bags, load none" in res.output
+    return out
+
+
+@pytest.fixture(scope="module")
+def settled(structure):
+    base, wall = structure
+    return {n: settle(base, wall, n) for n in (1, 2)}
+
+
+def test_the_floor_carries_the_weight_and_every_bag_its_soil(settled):
+    for np_, out in settled.items():
+        d = read_table(out / "structure.txt")
+        F, W = d["F_floor[N/m]"][-1], d["W[N/m]"][-1]
+        print(f"{np_} rank(s): floor {F:.2f} N/m, weight {W:.2f} N/m, force ratio {d['force_ratio[-]'][-1]:.2e}")
+        assert W > 0 and abs(F / W - 1) < 0.01
+        assert np.all(d["outside[-]"] == 0)
+        assert d["strain_max[-]"][-1] < 0.2
+
+
+def test_bags_keep_their_prepared_tension_and_report_it_per_bag(structure, settled):
+    base, wall = structure
+    out = settled[1]
+    bags = read_table(out / "bags.txt")
+    first = bags["step[-]"] == bags["step[-]"].min()
+    # prepared bags of this size carry about 70 N/m (prep_state.txt); a reset would give ~0
+    prepared = [np.loadtxt(base / f"prep{s}" / "prep_state.txt")[4] for s in (1, 2)]
+    print("first per-bag mean tensions", bags["T_mean[N/m]"][first], "prepared", prepared)
+    assert np.all(bags["T_mean[N/m]"][first] > 0.5 * min(prepared))
+    # the per-bag table against the per-bond local data of the same step (the final dump)
+    frame = read_dump(out / "final_bonds.dump")[-1]
+    last = bags["step[-]"] == frame.step
+    assert last.sum() == 5
+    chain, tension = frame["f_bag[2]"], frame["f_bag[10]"]
+    for c, t_mean, t_max in zip(bags["chain[-]"][last], bags["T_mean[N/m]"][last], bags["T_max[N/m]"][last]):
+        mine = tension[chain == c]
+        assert len(mine) == load_scene(wall).n_bag
+        assert t_mean == pytest.approx(mine.mean(), rel=1e-8)
+        assert t_max == pytest.approx(mine.max(), rel=1e-8)
+
+
+def test_per_bag_outputs_do_not_depend_on_the_ranks_in_the_first_steps(settled):
+    one, two = (read_table(settled[n] / "bags.txt") for n in (1, 2))
+    e1, e2 = one["step[-]"] <= 300, two["step[-]"] <= 300
+    assert e1.sum() == e2.sum() == 15 and np.array_equal(one["step[-]"][e1], two["step[-]"][e2])
+    for key in ("T_mean[N/m]", "T_max[N/m]", "L[m]", "area[m^2]", "xc[m]", "yc[m]"):
+        np.testing.assert_allclose(two[key][e2], one[key][e1], rtol=1e-8, atol=1e-12, err_msg=key)
+
+
+def test_a_strip_footing_loads_the_wall(structure):
+    base, wall = structure
+    out = base / "footing"
+    top = [b for b in load_scene(wall).layout["bags"] if b["course"] == 1][0]     # on the middle of a top bag
+    res = run_deck(DECK, out, np=1, timeout=600,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "settle_max": 150,
+                              "tol": 1e-3, "load": "footing", "footing_b": 0.1, "footing_x": top["xc[m]"],
+                              "preload": 100, "fmax": 1000, "rate": 2e4, "hold_peak": 0.1, "dump_final": 0})
+    assert "LOADED" in res.output
+    d = read_table(out / "structure.txt")
+    hold = (d["phase[-]"] == 2) & (d["lphase[-]"] == 3)
+    assert hold.sum() >= 2
+    F, W, floor = d["F_load[N/m]"][hold][-1], d["W[N/m]"][hold][-1], d["F_floor[N/m]"][hold][-1]
+    s = d["s_load[m]"][hold][-1]
+    print(f"footing {F:.1f} N/m, weight {W:.1f} N/m, floor {floor:.1f} N/m, settlement {1e3 * s:.2f} mm")
+    assert F == pytest.approx(1000, rel=0.03)
+    assert floor == pytest.approx(W + F, rel=0.02)
+    assert s > 0
+    assert np.all(d["outside[-]"] == 0)
