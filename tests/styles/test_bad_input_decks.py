@@ -139,6 +139,10 @@ CASES = [
     c("failure every not dividing the block", FAIL,
       must("soilbag_failure", "every", "3000", "an integer >= 1 and a divisor of 10000"), scene=True, T_f=1000,
       every=3000),
+    # decks/soilbag_structure takes only an assembly of prepared bags (python3 -m soilbag assemble)
+    c("structure on a generated bag", "soilbag_structure/in.soilbag_structure",
+      "soilbag_structure: the scene {scene}/scene.json is not an assembly of prepared bags; make one with python3 -m "
+      "soilbag assemble --from PREPARED_BAG ... (a generated sample is grown by decks/sample_prep first)", R12, True),
     c("biaxial sigma3 0", BIAX, must("biaxial", "sigma3", "0", "a finite number > 0"), R12, True, sigma3=0),
     c("biaxial every not dividing the block", BIAX,
       must("biaxial", "every", "300", "an integer and a divisor of block = 2000 and a divisor of stage_steps = 1000"),
@@ -175,7 +179,7 @@ def outcome(case: DeckCase, np_: int, folder: Path, scene: Path) -> str | None:
     if "Loop time" in res.output:
         return f"{label}: stopped only after a run, not in the header"
     errors = [e for e in res.errors() if not e.startswith("ERROR on proc")]
-    want = [f"ERROR: {case.expect}", *(f"ERROR: {m}" for m in case.more)]
+    want = [f"ERROR: {e}".replace("{scene}", str(scene)) for e in (case.expect, *case.more)]
     return None if errors[:len(want)] == want else f"{label}: expected {want!r}, got {res.errors()!r}"
 
 

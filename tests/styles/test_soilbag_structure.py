@@ -107,7 +107,7 @@ def test_a_strip_footing_loads_the_wall(structure):
     res = run_deck(DECK, out, np=1, timeout=600,
                    variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "settle_max": 150,
                               "tol": 1e-3, "load": "footing", "footing_b": 0.1, "footing_x": top["xc[m]"],
-                              "preload": 100, "fmax": 1000, "rate": 2e4, "hold_peak": 0.1, "dump_final": 0})
+                              "preload": 100, "fmax": 1000, "rate": 2e4, "hold_peak": 0.1})
     assert "LOADED" in res.output
     d = read_table(out / "structure.txt")
     hold = (d["phase[-]"] == 2) & (d["lphase[-]"] == 3)
@@ -119,3 +119,15 @@ def test_a_strip_footing_loads_the_wall(structure):
     assert floor == pytest.approx(W + F, rel=0.02)
     assert s > 0
     assert np.all(d["outside[-]"] == 0)
+    # soilbag post: the report, the figures and the summary of the structure
+    res = subprocess.run([sys.executable, "-m", "soilbag", "post", str(out)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    for name in ("report.md", "structure.png", "bags.png", "load_settlement.png", "structure_summary.json"):
+        assert (out / name).is_file(), name
+    import json
+    summ = json.loads((out / "structure_summary.json").read_text())
+    assert summ["nbags"] == 5 and len(summ["bags"]) == 5
+    assert summ["settling"]["floor_over_weight[-]"] == pytest.approx(1, abs=0.01)
+    assert summ["loading"]["F_max[N/m]"] == pytest.approx(1000, rel=0.05)
+    report = (out / "report.md").read_text()
+    assert "No soil left its bag" in report and "| 5 | 1 |" in report

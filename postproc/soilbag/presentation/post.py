@@ -9,6 +9,9 @@ FOLDER is one of
   summary.json of that run, with its prepared sample when the run record names it;
 * a failure-test folder (decks/soilbag_failure: failure.txt): report.md (the peak,
   the tear, the strength formula beside it), failure_summary.json and figures;
+* a structure folder (decks/soilbag_structure: structure.txt): report.md, the
+  picture of the structure coloured by bag tension, every bag over time, the
+  load-settlement curve and structure_summary.json (soilbag.presentation.structure);
 * a preparation folder (decks/sample_prep: prep_state.txt): report.md and
   summary.json of the sample.
 
@@ -48,11 +51,13 @@ def kind(folder: Path) -> str:
         return "cyclic"
     if (folder / "failure.txt").exists():
         return "failure"
+    if (folder / "structure.txt").exists():
+        return "structure"
     if (folder / "prep_state.txt").exists():
         return "prep"
     raise SceneError(f"{folder}: no outputs to post-process (main.json of `python3 -m soilbag run`, cyclic.txt of "
-                     "decks/soilbag_cyclic, failure.txt of decks/soilbag_failure or prep_state.txt of "
-                     "decks/sample_prep)")
+                     "decks/soilbag_cyclic, failure.txt of decks/soilbag_failure, structure.txt of "
+                     "decks/soilbag_structure or prep_state.txt of decks/sample_prep)")
 
 
 def make_figures(runs: dict[str, an.Run], out: Path) -> dict[str, Path]:
@@ -153,6 +158,9 @@ def post(folder: str | Path, with_figures: bool = True) -> dict[str, Path]:
     paths written.  SceneError for a folder without a scene description."""
     folder = Path(folder).resolve()
     k = kind(folder)
+    if k == "structure":
+        from .structure import post_structure
+        return post_structure(folder)
     if k == "main":
         return post_main(folder, soil_strength(), with_figures)
     if k == "cyclic":

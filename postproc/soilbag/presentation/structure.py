@@ -1,0 +1,327 @@
+"""Post-processing of a structure run (decks/soilbag_structure: structure.txt, bags.txt),
+``python3 -m soilbag post FOLDER``: report.md, structure_summary.json and three figures:
+
+* ``structure.png``: the structure at the end, each bag's soil in the colour of that bag's
+  mean tension (one colour scale for all), the bags' outlines, the floor and the footing or
+  the lateral plate: a person sees which bags carry the load;
+* ``bags.png``: every bag's mean tension and its strain (L - L0)/L0 over time;
+* ``load_settlement.png`` (a loaded run): the load plate's force against its travel.
+
+The geometry comes from the run's scene (the record's scenedir; a folder without one is an
+error).  Per bag it also gives what decides whether a bag can be trusted (soil outside every
+bag, bonds beyond the leak limit, the force ratio at the end of the settling) and the soil's
+porosity and fabric anisotropy at the end against the prepared source it was copied from
+(the assembly's claim that a placed bag is a prepared bag, in numbers)."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+from ..analysis.prep import fabric_tensor  # noqa: E402
+from ..io.readers import ReaderError, read_dump, read_table  # noqa: E402
+from ..io.scene import Scene, SceneError, load as load_scene  # noqa: E402
+
+DECK = "soilbag_structure"
+
+
+def record(folder: Path) -> dict | None:
+    p = folder / f"run_{DECK}.json"
+    return json.loads(p.read_text()) if p.exists() else None
+
+
+def scene_of(folder: Path, rec: dict | None) -> Scene:
+    """The run's scene: its record's scenedir, else the folder's own scene.json."""
+    if rec and "scenedir" in rec.get("variables", {}):
+        d = Path(rec["variables"]["scenedir"])
+        if not d.is_absolute():
+            d = Path(rec.get("cwd", folder)) / d
+        return load_scene(d)
+    return load_scene(folder)
+
+
+def polygon_area(x, y) -> float:
+    return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def soil_state(xy: np.ndarray, r: np.ndarray, ring: np.ndarray, r_bag: float, contacts=None) -> tuple[float, float]:
+    """Porosity of a bag's soil in its inner area (the polygon of the bag particle centres
+    less the band of half a bag particle: A - L r + pi r^2, Steiner) and the fabric anisotropy
+    (F_xx - F_yy)/mean of the soil contacts whose midpoints lie in the polygon."""
+    x, y = ring[:, 0], ring[:, 1]
+    L = float(np.sum(np.hypot(np.diff(np.r_[x, x[:1]]), np.diff(np.r_[y, y[:1]]))))
+    inner = polygon_area(x, y) - L * r_bag + np.pi * r_bag ** 2
+    porosity = 1 - float(np.sum(np.pi * r ** 2)) / inner
+    aniso = float("nan")
+    if contacts is not None:
+        from matplotlib.path import Path as Polygon
+        x1, y1, x2, y2 = contacts
+        mid = np.column_stack([0.5 * (x1 + x2), 0.5 * (y1 + y2)])
+        inside = Polygon(ring).contains_points(mid)
+        if inside.sum() >= 10:
+            F = fabric_tensor(x1[inside], y1[inside], x2[inside], y2[inside])
+            aniso = float((F[0, 0] - F[1, 1]) / (0.5 * (F[0, 0] + F[1, 1])))
+    return porosity, aniso
+
+
+def source_state(folder: Path, r_bag: float) -> tuple[float, float]:
+    """The same measures of a prepared source (its prep_atoms.dump and prep_contacts.dump)."""
+    s = load_scene(folder)
+    atoms = read_dump(folder / "prep_atoms.dump")[-1]
+    order = np.argsort(atoms["id"])
+    a, b = s.chains[0]
+    ids = atoms["id"][order]
+    ring_m = (ids >= a) & (ids <= b)
+    ring = np.column_stack([atoms["x"][order][ring_m], atoms["y"][order][ring_m]])
+    soil = atoms["type"][order] == 2
+    c = read_dump(folder / "prep_contacts.dump")[-1]
+    return soil_state(np.column_stack([atoms["x"][order][soil], atoms["y"][order][soil]]),
+                      atoms["radius"][order][soil], ring, r_bag,
+                      tuple(c[f"c_pgl[{k}]"] for k in (1, 2, 4, 5)))
+
+
+def analyse(folder: Path) -> dict:
+    folder = Path(folder)
+    rec = record(folder)
+    scene = scene_of(folder, rec)
+    if not scene.layout:
+        raise SceneError(f"{folder}: the run's scene is not an assembly (python3 -m soilbag assemble)")
+    variables = (rec or {}).get("variables", {})
+    d = read_table(folder / "structure.txt")
+    bags = read_table(folder / "bags.txt")
+    settle = d["phase[-]"] == 1
+    load = d["phase[-]"] == 2
+    if not settle.any():
+        raise ReaderError(f"{folder / 'structure.txt'}: no settling rows (phase 1)")
+    k_end = np.nonzero(settle)[0][-1]
+    out = {"folder": str(folder), "scene": str(scene.source), "nbags": scene.nbags, "atoms": scene.atoms,
+           "layout": {k: scene.layout[k] for k in ("courses", "per_course", "bond", "batter[deg]", "gap[m]")},
+           "load": variables.get("load", "?"), "gravity[m/s^2]": float(variables.get("gravity", "nan")),
+           "settling": {"steps[-]": int(d["step[-]"][k_end]), "t[s]": float(d["t[s]"][k_end]),
+                        "force_ratio[-]": float(d["force_ratio[-]"][k_end]),
+                        "tol[-]": float(variables.get("tol", "nan")),
+                        "F_floor[N/m]": float(d["F_floor[N/m]"][k_end]), "W[N/m]": float(d["W[N/m]"][k_end]),
+                        "T_mean[N/m]": float(d["T_mean[N/m]"][k_end])},
+           "outside_max[-]": int(d["outside[-]"].max()), "stretched_max[-]": int(d["stretched[-]"].max()),
+           "strain_max[-]": float(d["strain_max[-]"].max())}
+    s = out["settling"]
+    s["settled"] = bool(s["force_ratio[-]"] < s["tol[-]"])
+    s["floor_over_weight[-]"] = s["F_floor[N/m]"] / s["W[N/m]"] if s["W[N/m]"] > 0 else float("nan")
+    if load.any():
+        F, sl = d["F_load[N/m]"][load], d["s_load[m]"][load]
+        k = int(np.argmax(F))
+        touch = np.nonzero(F > 0)[0]
+        out["loading"] = {"F_max[N/m]": float(F[k]), "s_at_F_max[m]": float(sl[k]), "s_end[m]": float(sl[-1]),
+                          "s_contact[m]": float(sl[touch[0]]) if len(touch) else float("nan"),
+                          "F_end[N/m]": float(F[-1]), "target_max[N/m]": float(d["target[N/m]"][load].max()),
+                          "finished": bool(d["lphase[-]"][load][-1] >= 0)}
+    # per bag: first and last rows of bags.txt, soil state at the end against the source
+    steps = bags["step[-]"]
+    first, last = steps == steps.min(), steps == steps.max()
+    per = []
+    atoms = read_dump(folder / "final_atoms.dump")[-1] if (folder / "final_atoms.dump").exists() else None
+    contacts = None
+    if (folder / "final_contacts.dump").exists():
+        c = read_dump(folder / "final_contacts.dump")[-1]
+        contacts = tuple(c[f"c_pgl[{k}]"] for k in (1, 2, 4, 5))
+    sources = {}
+    r_bag = 0.5 * scene.d_bag
+    for rec_b in scene.layout["bags"]:
+        b = rec_b["bag"]
+        row = {"bag": b, "course": rec_b["course"], "symmetry": rec_b["symmetry"],
+               "source_seed": rec_b["source_seed"]}
+        for key in ("T_mean[N/m]", "T_max[N/m]", "strain[-]", "area[m^2]", "xc[m]", "yc[m]"):
+            row[key + "_end"] = float(bags[key][last & (bags["chain[-]"] == b)][0])
+            row[key + "_start"] = float(bags[key][first & (bags["chain[-]"] == b)][0])
+        if atoms is not None:
+            ids = atoms["id"].astype(int)
+            order = np.argsort(ids)
+            ids, xs, ys, rs = ids[order], atoms["x"][order], atoms["y"][order], atoms["radius"][order]
+            a0, a1 = rec_b["chain"]
+            s0, s1 = rec_b["soil_ids"]
+            ring = np.column_stack([xs[(ids >= a0) & (ids <= a1)], ys[(ids >= a0) & (ids <= a1)]])
+            soil = (ids >= s0) & (ids <= s1)
+            row["porosity_end[-]"], row["anisotropy_end[-]"] = soil_state(
+                np.column_stack([xs[soil], ys[soil]]), rs[soil], ring, r_bag, contacts)
+            src = Path(rec_b["source"])
+            if src not in sources:
+                try:
+                    sources[src] = source_state(src, r_bag)
+                except (OSError, SceneError, ReaderError):
+                    sources[src] = (float("nan"), float("nan"))
+            row["porosity_source[-]"], row["anisotropy_source[-]"] = sources[src]
+        per.append(row)
+    out["bags"] = per
+    out["record"] = {k: (rec or {}).get(k) for k in ("command", "np", "engine", "wall_s", "started")}
+    return out
+
+
+def figure_structure(folder: Path, res: dict, scene: Scene, out: Path) -> Path | None:
+    if not (folder / "final_atoms.dump").exists():
+        return None
+    atoms = read_dump(folder / "final_atoms.dump")[-1]
+    ids = atoms["id"].astype(int)
+    tension = {r["bag"]: r["T_mean[N/m]_end"] for r in res["bags"]}
+    tmax = max(tension.values()) or 1.0
+    cmap = plt.get_cmap("viridis")
+    xmin, xmax = atoms["x"].min(), atoms["x"].max()
+    ymax = atoms["y"].max()
+    fig, ax = plt.subplots(figsize=(min(16, 2 + 12 * (xmax - xmin) / max(ymax, 1e-9) / 3), 5), constrained_layout=True)
+    for rec_b in scene.layout["bags"]:
+        s0, s1 = rec_b["soil_ids"]
+        m = (ids >= s0) & (ids <= s1)
+        colour = cmap(tension[rec_b["bag"]] / tmax)
+        ax.add_collection(PatchCollection([Circle((x, y), r) for x, y, r in
+                                           zip(atoms["x"][m], atoms["y"][m], atoms["radius"][m])],
+                                          facecolor=colour, edgecolor="none"))
+        a0, a1 = rec_b["chain"]
+        m = (ids >= a0) & (ids <= a1)
+        o = np.argsort(ids[m])
+        x, y = atoms["x"][m][o], atoms["y"][m][o]
+        ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], "-", color="k", lw=0.6)
+        ax.text(rec_b["xc[m]"], rec_b["yc[m]"], str(rec_b["bag"]), ha="center", va="center", fontsize=7, color="w")
+    ax.axhline(0, color="#555555", lw=2)
+    v = res
+    if v.get("load") == "footing" and "loading" in v:
+        rec = record(folder) or {}
+        var = rec.get("variables", {})
+        xf, bf = float(var.get("footing_x", 0)), float(var.get("footing_b", scene.B))
+        # the footing's base at the end: its start (decks/soilbag_structure: the assembly's top plus half
+        # a bag particle) less its travel
+        yb = scene.layout["extent[m]"][3] + 0.5 * scene.d_bag - v["loading"]["s_end[m]"]
+        ax.add_patch(plt.Rectangle((xf - 0.5 * bf, yb), bf, 0.25 * scene.H, color="#aa5500", alpha=0.8))
+    sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
+    fig.colorbar(sm, ax=ax, label="mean bag tension T [N/m]", shrink=0.8)
+    ax.set_aspect("equal")
+    ax.autoscale()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{folder.name}: {scene.nbags} bags at the end of the run, soil coloured by its bag's tension")
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
+
+
+def figure_bags(folder: Path, res: dict, out: Path) -> Path:
+    bags = read_table(folder / "bags.txt")
+    d = read_table(folder / "structure.txt")
+    dt = (d["t[s]"][-1] / d["step[-]"][-1]) if d["step[-]"][-1] > 0 else 0.0
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
+    for b in np.unique(bags["chain[-]"]).astype(int):
+        m = bags["chain[-]"] == b
+        t = bags["step[-]"][m] * dt
+        a1.plot(t, bags["T_mean[N/m]"][m], lw=0.8, label=f"bag {b}")
+        a2.plot(t, bags["strain[-]"][m], lw=0.8)
+    load = d["phase[-]"] == 2
+    for ax in (a1, a2):
+        if load.any():
+            ax.axvline(d["t[s]"][load][0], color="#999999", ls="--", lw=0.8)
+    a1.set_ylabel("mean tension T [N/m]")
+    a2.set_ylabel("bag strain (L - L0)/L0 [-]")
+    a2.set_xlabel("t [s] (dashed: loading starts)")
+    if len(np.unique(bags["chain[-]"])) <= 12:
+        a1.legend(fontsize=7, ncol=4)
+    a1.set_title(f"{folder.name}: every bag over time")
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
+
+
+def figure_load(folder: Path, out: Path) -> Path | None:
+    d = read_table(folder / "structure.txt")
+    load = d["phase[-]"] == 2
+    if not load.any():
+        return None
+    F, s = d["F_load[N/m]"][load], d["s_load[m]"][load]
+    touch = np.nonzero(F > 0)[0]
+    s0 = s[touch[0]] if len(touch) else 0.0
+    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
+    ax.plot(1e3 * (s - s0), 1e-3 * F, "-", lw=1)
+    ax.set_xlabel("settlement from the first contact [mm]")
+    ax.set_ylabel("load plate force F [kN/m]")
+    ax.set_title(f"{folder.name}: load against settlement")
+    ax.grid(alpha=0.3)
+    fig.savefig(out, dpi=130)
+    plt.close(fig)
+    return out
+
+
+def _f(x, fmt=".3g"):
+    return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, fmt)
+
+
+def post_structure(folder: Path) -> dict[str, Path]:
+    folder = Path(folder)
+    res = analyse(folder)
+    scene = scene_of(folder, record(folder))
+    figs = {"structure": figure_structure(folder, res, scene, folder / "structure.png"),
+            "bags": figure_bags(folder, res, folder / "bags.png"),
+            "load_settlement": figure_load(folder, folder / "load_settlement.png")}
+    figs = {k: v for k, v in figs.items() if v}
+    s = res["settling"]
+    trust = []
+    if res["outside_max[-]"] > 0:
+        trust.append(f"**{res['outside_max[-]']} soil disk(s) left every bag** (leaks.txt): the bags' areas and "
+                     "tensions are not those of closed bags")
+    if res["stretched_max[-]"] > 0:
+        trust.append(f"**{res['stretched_max[-]']} bond(s) beyond the leak limit** (largest bond strain "
+                     f"{res['strain_max[-]']:.3f})")
+    if not s["settled"]:
+        trust.append(f"**the settling did not reach the force ratio tol = {s['tol[-]']:g}** (it ended at "
+                     f"{s['force_ratio[-]']:.2e}): the start of the loading is not at rest")
+    L = res["layout"]
+    lines = [f"# Structure `{folder.name}`", "",
+             f"{scene.describe()}; {scene.atoms} atoms. Layout: {L['courses']} course(s) of {L['per_course']}, "
+             f"{L['bond']} bond, batter {L['batter[deg]']:g} deg, gap {L['gap[m]']:g} m. Gravity "
+             f"{res['gravity[m/s^2]']:g} m/s^2, load `{res['load']}`.", ""]
+    rec = res["record"]
+    if rec.get("command"):
+        lines += [f"Run `{rec['command']}` ({rec.get('started')}, {rec.get('np')} rank(s), engine "
+                  f"{rec.get('engine')}, {_f(rec.get('wall_s'), '.0f')} s). Post-processed by "
+                  f"`python3 -m soilbag post {folder}` on {time.strftime('%Y-%m-%d %H:%M')}.", ""]
+    lines += ["## Can the numbers be trusted?", ""]
+    lines += ([f"* {t}" for t in trust] if trust else ["* No soil left its bag, no bond passed the leak limit, and "
+                                                       "the settling reached its force ratio."]) + [""]
+    lines += ["## Settling under gravity", "",
+              "| quantity | value |", "|---|---|",
+              f"| steps, simulated time | {s['steps[-]']}, {s['t[s]']:.3g} s |",
+              f"| force ratio at the end (tol) | {s['force_ratio[-]']:.2e} ({s['tol[-]']:g}) |",
+              f"| floor force / weight | {s['F_floor[N/m]']:.1f} / {s['W[N/m]']:.1f} N/m = "
+              f"{s['floor_over_weight[-]']:.4f} |",
+              f"| mean bag tension | {s['T_mean[N/m]']:.1f} N/m |", ""]
+    if "loading" in res:
+        ld = res["loading"]
+        lines += ["## Loading", "",
+                  f"Largest load plate force {ld['F_max[N/m]'] / 1e3:.3g} kN/m (program peak "
+                  f"{ld['target_max[N/m]'] / 1e3:.3g} kN/m) at a settlement of "
+                  f"{1e3 * (ld['s_at_F_max[m]'] - ld['s_contact[m]']):.2f} mm from the first contact (the plate "
+                  f"travelled {1e3 * ld['s_contact[m]']:.2f} mm before it); settlement at the end "
+                  f"{1e3 * (ld['s_end[m]'] - ld['s_contact[m]']):.2f} mm (load_settlement.png).", ""]
+    lines += ["## Every bag", "",
+              "Tension and strain at the first output and at the end (bags.txt); the soil's porosity in the bag's "
+              "inner area and the fabric anisotropy (F_xx - F_yy)/mean of its contacts at the end, beside those of "
+              "the prepared source the bag is a copy of (the symmetries of the placement leave both unchanged, so "
+              "a difference is what the structure did to the bag).", "",
+              "| bag | course | copy of (seed, symmetry) | T start [N/m] | T end [N/m] | T max end [N/m] | "
+              "strain end [-] | porosity source / end | anisotropy source / end |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in res["bags"]:
+        lines.append(f"| {r['bag']} | {r['course']} | {r['source_seed']}, {r['symmetry']} | "
+                     f"{r['T_mean[N/m]_start']:.1f} | {r['T_mean[N/m]_end']:.1f} | {r['T_max[N/m]_end']:.1f} | "
+                     f"{r['strain[-]_end']:+.4f} | {_f(r.get('porosity_source[-]'), '.4f')} / "
+                     f"{_f(r.get('porosity_end[-]'), '.4f')} | {_f(r.get('anisotropy_source[-]'), '+.3f')} / "
+                     f"{_f(r.get('anisotropy_end[-]'), '+.3f')} |")
+    lines += [""] + [f"![{k}]({v.name})" for k, v in figs.items()] + [""]
+    report = folder / "report.md"
+    report.write_text("\n".join(lines))
+    summ = folder / "structure_summary.json"
+    summ.write_text(json.dumps(res, indent=1, default=float) + "\n")
+    return {"report": report, "summary": summ, **figs}
