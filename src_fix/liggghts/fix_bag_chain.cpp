@@ -476,8 +476,7 @@ std::string FixBagChain::read_text(const std::string &path, const std::string &w
 
 void FixBagChain::parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids) {
   const soilbag::StyleArgs args(lmp, "Fix", "bag/chain", id);
-  const std::string usage = "'ids first last closed|open' or 'file path closed|open' (then optionally "
-                            "'length L')";
+  const std::string usage = "'ids first last closed|open' or 'file path closed|open'";
   args.need(iarg, narg, 1, "chain", usage);
   const std::string label = "chain " + std::to_string(ids.size() + 1);
   std::vector<long> list;
