@@ -63,6 +63,7 @@ def main(argv=None) -> int:
     args = a.parse_args(argv)
     if args.blocks < 2:
         a.error("--blocks must be >= 2 (the first block is left out)")
+    args.out = args.out.resolve()
     args.out.mkdir(parents=True, exist_ok=True)
     src = paper_scene(args.out / "paper_scene", args.build)
     load = [load_note()]

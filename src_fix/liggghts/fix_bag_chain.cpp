@@ -761,19 +761,25 @@ void FixBagChain::check_leaks() {
   if (leak_groupbit_) {
     const std::vector<double> g = gather_atoms();
     std::vector<std::vector<double>> polygons;
+    std::vector<core::ChainShape> boxes;  // each polygon's bounding box: a structure of many bags tests
+                                          // each particle against the one or two bags around it, not all
     for (int c = 0; c < chain_count(); ++c) {
       if (!chains_[c].closed) continue;
       polygons.emplace_back();
       unwrap_chain(g, c, polygons.back());
+      boxes.push_back(core::chain_shape(polygons.back().data(), chains_[c].natoms, 3, true));
     }
     for (int i = 0; i < atom->nlocal; ++i) {
       const int tag = atom->tag[i];
       if (!(atom->mask[i] & leak_groupbit_) || (tag < static_cast<int>(in_chain_.size()) && in_chain_[tag])) continue;
       bool inside = false;
-      for (const std::vector<double> &p : polygons) {
+      for (size_t k = 0; k < polygons.size(); ++k) {
+        const std::vector<double> &p = polygons[k];
         double d[3] = {x[i][0] - p[0], x[i][1] - p[1], 0.0};  // the atom's image nearest the polygon
         min_image(d);
-        if (core::inside_polygon(p.data(), static_cast<int>(p.size() / 3), 3, p[0] + d[0], p[1] + d[1])) {
+        const double px = p[0] + d[0], py = p[1] + d[1];
+        if (px < boxes[k].xmin || px > boxes[k].xmax || py < boxes[k].ymin || py > boxes[k].ymax) continue;
+        if (core::inside_polygon(p.data(), static_cast<int>(p.size() / 3), 3, px, py)) {
           inside = true;
           break;
         }
