@@ -43,7 +43,12 @@ bool inside_polygon(const double *p, int n, int stride, double x, double y) {
   return inside;
 }
 
-bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string &error) {
+namespace {
+
+// Calls take(word, line number) for every whitespace-separated word of `text`
+// ('#' starts a comment to the end of the line) until it returns false.
+template <class Take>
+bool for_each_word(const std::string &text, Take take) {
   std::istringstream lines(text);
   std::string line;
   int number = 0;
@@ -53,42 +58,40 @@ bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string 
     if (hash != std::string::npos) line.erase(hash);
     std::istringstream words(line);
     std::string w;
-    while (words >> w) {
-      char *end = nullptr;
-      errno = 0;
-      const long v = std::strtol(w.c_str(), &end, 10);
-      if (end == w.c_str() || *end != '\0' || errno != 0 || v < 1) {
-        error = "line " + std::to_string(number) + ": '" + w + "' is not a positive integer atom ID";
-        return false;
-      }
-      ids.push_back(v);
-    }
+    while (words >> w)
+      if (!take(w, number)) return false;
   }
   return true;
 }
 
-bool parse_length_list(const std::string &text, std::vector<double> &lengths, std::string &error) {
-  std::istringstream lines(text);
-  std::string line;
-  int number = 0;
-  while (std::getline(lines, line)) {
-    ++number;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.erase(hash);
-    std::istringstream words(line);
-    std::string w;
-    while (words >> w) {
-      char *end = nullptr;
-      errno = 0;
-      const double v = std::strtod(w.c_str(), &end);
-      if (end == w.c_str() || *end != '\0' || errno != 0 || !std::isfinite(v) || !(v > 0.0)) {
-        error = "line " + std::to_string(number) + ": '" + w + "' is not a finite length > 0";
-        return false;
-      }
-      lengths.push_back(v);
+}  // namespace
+
+bool parse_id_list(const std::string &text, std::vector<long> &ids, std::string &error) {
+  return for_each_word(text, [&](const std::string &w, int number) {
+    char *end = nullptr;
+    errno = 0;
+    const long v = std::strtol(w.c_str(), &end, 10);
+    if (end == w.c_str() || *end != '\0' || errno != 0 || v < 1) {
+      error = "line " + std::to_string(number) + ": '" + w + "' is not a positive integer atom ID";
+      return false;
     }
-  }
-  return true;
+    ids.push_back(v);
+    return true;
+  });
+}
+
+bool parse_length_list(const std::string &text, std::vector<double> &lengths, std::string &error) {
+  return for_each_word(text, [&](const std::string &w, int number) {
+    char *end = nullptr;
+    errno = 0;
+    const double v = std::strtod(w.c_str(), &end);
+    if (end == w.c_str() || *end != '\0' || errno != 0 || !std::isfinite(v) || !(v > 0.0)) {
+      error = "line " + std::to_string(number) + ": '" + w + "' is not a finite length > 0";
+      return false;
+    }
+    lengths.push_back(v);
+    return true;
+  });
 }
 
 std::string chain_problem(const std::vector<long> &ids, bool closed) {

@@ -693,7 +693,7 @@ void FixWallServo::compute_contacts(bool in_setup) {
   contacts_.clear();
   ++force_count_;
 
-  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *type = atom->type;
   const double dt = update->dt;
@@ -721,23 +721,34 @@ void FixWallServo::compute_contacts(bool in_setup) {
     const core::WallContactLaw &law = law_[type[i]];
     const core::WallParticle p{d, radius[i], rmass[i], vrel, omega[i]};
     core::wall_contact(law, n, p, lever_rule_, dt, update_history, shear_[i], c);
-    ContactRecord rec;
-    rec.i = i;
-    for (int k = 0; k < 3; ++k) {
-      rec.f[k] = c.fn * n[k] + c.ft[k];
-      rec.xc[k] = x[i][k] - c.lever * n[k];
-      f[i][k] += rec.f[k];
-      torque[i][k] += c.torque[k];
-    }
-    contacts_.push_back(rec);
-    local_[kFn] += c.fn;
-    local_[kFtx] -= c.ft[0];  // the wall feels the reaction
-    local_[kFty] -= c.ft[1];
-    local_[kFtz] -= c.ft[2];
-    local_[kCount] += 1.0;
-    local_[kKc] += law.kn;
-    local_[kCc] += core::wall_dashpot(law, rmass[i]);
+    book_contact(i, n, law, c);
   }
+}
+
+// Applies one contact's force and torque to particle i, records it, and adds the wall's reaction
+// to the sums: F along the axis (towards the particles' side) of what the particle exerts, the
+// other components, and the contact's stiffness and dashpot along the axis.  For the plane
+// (n = the wall normal) these are c.fn, -c.ft, kn and the dashpot exactly (the history has no
+// normal component).
+void FixWallServo::book_contact(int i, const double *n, const core::WallContactLaw &law,
+                                const core::WallContactForce &c) {
+  double **x = atom->x, **f = atom->f, **torque = atom->torque;
+  const int ax = axis_;
+  ContactRecord rec;
+  rec.i = i;
+  for (int k = 0; k < 3; ++k) {
+    rec.f[k] = c.fn * n[k] + c.ft[k];
+    rec.xc[k] = x[i][k] - c.lever * n[k];
+    f[i][k] += rec.f[k];
+    torque[i][k] += c.torque[k];
+  }
+  contacts_.push_back(rec);
+  local_[kFn] += side_ * rec.f[ax];  // the particle pushes the wall by -rec.f
+  for (int k = 0; k < 3; ++k)
+    if (k != ax) local_[kFtx + k] -= rec.f[k];
+  local_[kCount] += 1.0;
+  local_[kKc] += law.kn * n[ax] * n[ax];
+  local_[kCc] += core::wall_dashpot(law, atom->rmass[i]) * n[ax] * n[ax];
 }
 
 // A particle beside a footing (keyword 'extent'): the footing is a rigid body, its base on the
@@ -747,7 +758,7 @@ void FixWallServo::compute_contacts(bool in_setup) {
 // along the line from that point to the centre.  The wall's force F is the component along its
 // axis (towards the particles' side) of what the particle exerts on it (a side face's friction).
 void FixWallServo::footing_side_contact(int i, bool in_setup, core::WallContactForce &c) {
-  double **x = atom->x, **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
   const int ax = axis_, et = extent_axis_;
   const double edge = x[i][et] < extent_lo_ ? extent_lo_ : extent_hi_;
   const double dt = x[i][et] - edge;                       // from the edge to the centre, along the extent
@@ -766,21 +777,7 @@ void FixWallServo::footing_side_contact(int i, bool in_setup, core::WallContactF
   const core::WallContactLaw &law = law_[atom->type[i]];
   const core::WallParticle p{dist, atom->radius[i], atom->rmass[i], vrel, omega[i]};
   core::wall_contact(law, n, p, lever_rule_, update->dt, !in_setup, shear_[i], c);
-  ContactRecord rec;
-  rec.i = i;
-  for (int k = 0; k < 3; ++k) {
-    rec.f[k] = c.fn * n[k] + c.ft[k];
-    rec.xc[k] = x[i][k] - c.lever * n[k];
-    f[i][k] += rec.f[k];
-    torque[i][k] += c.torque[k];
-  }
-  contacts_.push_back(rec);
-  local_[kFn] += side_ * rec.f[ax];  // the particle pushes the wall by -rec.f
-  for (int k = 0; k < 3; ++k)
-    if (k != ax) local_[kFtx + k] -= rec.f[k];
-  local_[kCount] += 1.0;
-  local_[kKc] += law.kn * n[ax] * n[ax];  // the contact's stiffness along the axis
-  local_[kCc] += core::wall_dashpot(law, atom->rmass[i]) * n[ax] * n[ax];
+  book_contact(i, n, law, c);
 }
 
 void FixWallServo::reduce() {

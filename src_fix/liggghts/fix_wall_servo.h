@@ -101,6 +101,8 @@ class FixWallServo : public soilbag::StyleFix, public soilbag::InteractionSource
   double extent_lo_ = 0.0, extent_hi_ = 0.0;
   int extent_axis_ = 0;
   void footing_side_contact(int i, bool in_setup, soilbag::core::WallContactForce &c);
+  void book_contact(int i, const double *n, const soilbag::core::WallContactLaw &law,
+                    const soilbag::core::WallContactForce &c);
   bool in_extent(const double *xi, double margin) const {
     return !has_extent_ || (xi[extent_axis_] >= extent_lo_ - margin && xi[extent_axis_] <= extent_hi_ + margin);
   }
