@@ -346,46 +346,26 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
   vector_flag = 1;
   size_vector = kBlock * (1 + (chains_.size() > 1 ? static_cast<int>(chains_.size()) : 0)) + kLeakEntries;
   std::fill(leak_count_, leak_count_ + kLeakEntries, 0.0);
-  if (!leak_file_.empty()) {
-    int ok = 1;
-    if (comm->me == 0) {
-      leak_fp_ = std::fopen(leak_file_.c_str(), "w");
-      if (!leak_fp_) ok = 0;
-      else {
-        std::fprintf(leak_fp_,
-                     "# fix bag/chain %s: leak events (the first detection of each particle or bond)\n"
-                     "# kind 1: a particle of group '%s' whose centre is outside every closed chain (id: its atom ID;"
-                     " x y: its centre); kind 2: a bond beyond its leak limit (id: bond index; id1 id2: its atoms in"
-                     " chain order; x y: its midpoint; strain and limit: (r - r0)/r0); kind 3: a bond broke (id: bond index; id1"
-                     " id2: its atoms; x y: its midpoint; strain: (r - r0)/r0 at the break; limit: sigma/sigma_c at the"
-                     " break, below 1 when it broke in shear)\n"
-                     "# step[-] kind[-] id[-] id1[-] id2[-] x[m] y[m] strain[-] limit[-]\n",
-                     id, leak_group_.c_str());
-        std::fflush(leak_fp_);
-      }
-    }
-    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
-    if (!ok) fail("keyword 'leak_file': cannot open '" + leak_file_ + "' for writing");
-  }
-  if (!chains_file_.empty()) {
-    int ok = 1;
-    if (comm->me == 0) {
-      chains_fp_ = std::fopen(chains_file_.c_str(), "w");
-      if (!chains_fp_) ok = 0;
-      else {
-        std::fprintf(chains_fp_,
-                     "# fix bag/chain %s: every chain (bag) every %d steps; tension over its intact bonds; L, L0: its "
-                     "length and reference length; strain (L - L0)/L0; width, height, area, centre: of the polygon "
-                     "of its particle centres; broken, slack: bond counts\n"
-                     "# step[-] chain[-] T_mean[N/m] T_min[N/m] T_max[N/m] L[m] L0[m] strain[-] width[m] height[m] "
-                     "area[m^2] xc[m] yc[m] broken[-] slack[-]\n",
-                     id, chains_every_);
-        std::fflush(chains_fp_);
-      }
-    }
-    MPI_Bcast(&ok, 1, MPI_INT, 0, world);
-    if (!ok) fail("keyword 'chains_file': cannot open '" + chains_file_ + "' for writing");
-  }
+  if (!leak_file_.empty())
+    leak_fp_ = open_table(leak_file_, "leak_file",
+                          "# fix bag/chain " + std::string(id) +
+                              ": leak events (the first detection of each particle or bond)\n"
+                              "# kind 1: a particle of group '" + leak_group_ +
+                              "' whose centre is outside every closed chain (id: its atom ID; x y: its centre); kind "
+                              "2: a bond beyond its leak limit (id: bond index; id1 id2: its atoms in chain order; x "
+                              "y: its midpoint; strain and limit: (r - r0)/r0); kind 3: a bond broke (id: bond index; "
+                              "id1 id2: its atoms; x y: its midpoint; strain: (r - r0)/r0 at the break; limit: "
+                              "sigma/sigma_c at the break, below 1 when it broke in shear)\n"
+                              "# step[-] kind[-] id[-] id1[-] id2[-] x[m] y[m] strain[-] limit[-]\n");
+  if (!chains_file_.empty())
+    chains_fp_ = open_table(chains_file_, "chains_file",
+                            "# fix bag/chain " + std::string(id) + ": every chain (bag) every " +
+                                std::to_string(chains_every_) +
+                                " steps; tension over its intact bonds; L, L0: its length and reference length; "
+                                "strain (L - L0)/L0; width, height, area, centre: of the polygon of its particle "
+                                "centres; broken, slack: bond counts\n"
+                                "# step[-] chain[-] T_mean[N/m] T_min[N/m] T_max[N/m] L[m] L0[m] strain[-] width[m] "
+                                "height[m] area[m^2] xc[m] yc[m] broken[-] slack[-]\n");
   if (leak_every_ > 0 || chains_every_ > 0) {
     // end_of_step every gcd of the two intervals; each output checks its own
     int a = leak_every_ > 0 ? leak_every_ : chains_every_, b = chains_every_ > 0 ? chains_every_ : leak_every_;
@@ -453,6 +433,24 @@ void FixBagChain::fail(const std::string &msg) const {
 }
 
 // `chain ids first last closed|open [length L]` or `chain file path closed|open [length L]`
+// An output table opened on rank 0 with its header (nullptr elsewhere); fails (collectively)
+// naming the keyword and the path when it cannot be opened.
+FILE *FixBagChain::open_table(const std::string &path, const char *keyword, const std::string &header) const {
+  FILE *fp = nullptr;
+  int ok = 1;
+  if (comm->me == 0) {
+    fp = std::fopen(path.c_str(), "w");
+    if (!fp) ok = 0;
+    else {
+      std::fputs(header.c_str(), fp);
+      std::fflush(fp);
+    }
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+  if (!ok) fail(std::string("keyword '") + keyword + "': cannot open '" + path + "' for writing");
+  return fp;
+}
+
 // The text of a file read on rank 0 and broadcast; fails (collectively) with
 // `what` and the path when it cannot be read.
 std::string FixBagChain::read_text(const std::string &path, const std::string &what) const {

@@ -174,6 +174,7 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   int find_slot(int i, int bond) const;
   void parse_chain(int &iarg, int narg, char **arg, std::vector<std::vector<long>> &ids);
   std::string read_text(const std::string &path, const std::string &what) const;
+  FILE *open_table(const std::string &path, const char *keyword, const std::string &header) const;
   void unwrap_chain(const std::vector<double> &g, int chain, std::vector<double> &p) const;
   void min_image(double *d) const;
   std::string bond_name(int b) const;

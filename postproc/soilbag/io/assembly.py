@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .generator import RHO_BAG, RHO_SOIL, Particles, write_data, write_growth
 from .readers import ReaderError, read_dump
 from .scene import Scene, SceneError, load as load_scene, provenance
 
@@ -226,29 +227,24 @@ def assemble(sources: list[Source], layout: Layout, seed: int, mirror: bool = Tr
 def write(out: Path, sources: list[Source], layout: Layout, seed: int, mirror: bool, argv) -> tuple[Scene, dict]:
     bags, soils, records, (width, height) = assemble(sources, layout, seed, mirror)
     s0 = sources[0].scene
-    rho_bag, rho_soil = 440.0, 2650.0   # as the generator writes them; the decks set the materials' values
-    rows = []
-    for bag, r in bags:
-        rows += [(1, 2 * ri, rho_bag, xy[0], xy[1]) for xy, ri in zip(bag, r)]
-    for soil, r in soils:
-        rows += [(2, 2 * ri, rho_soil, xy[0], xy[1]) for xy, ri in zip(soil, r)]
-    xy = np.array([(q[3], q[4]) for q in rows])
-    rad = np.array([0.5 * q[1] for q in rows])
+    # bag particles bag by bag (the chains), then the soil bag by bag: (positions, radii, type, density, bag)
+    parts = ([(xy, r, 1, RHO_BAG, k) for k, (xy, r) in enumerate(bags)] +
+             [(xy, r, 2, RHO_SOIL, k) for k, (xy, r) in enumerate(soils)])
+    xy, rad = np.vstack([q[0] for q in parts]), np.concatenate([q[1] for q in parts])
+    each = [np.full(len(q[1]), 1.0) for q in parts]
+    d = 2 * rad                                    # prepared: the data file's sizes are the final ones
+    p = Particles(xy[:, 0], xy[:, 1], d, d, np.concatenate([e * q[2] for e, q in zip(each, parts)]).astype(int),
+                  np.concatenate([e * q[3] for e, q in zip(each, parts)]),
+                  np.concatenate([e * q[4] for e, q in zip(each, parts)]).astype(int),
+                  [tuple(r["chain"]) for r in records])
     lo, hi = (xy - rad[:, None]).min(axis=0), (xy + rad[:, None]).max(axis=0)
     box = (float(lo[0] - width), float(hi[0] + width), -2 * s0.d_bag, float(hi[1] + 2 * height))
     out.parent.mkdir(parents=True, exist_ok=True)
     title = (f"soilbag assembly: {layout.courses} course(s) of {layout.per_course} bag(s), {layout.bond} bond, "
              f"batter {layout.batter:g} deg, gap {layout.gap:g} m, seed {seed}")
-    lines = [f"# {title}", "", f"{len(rows)} atoms", "2 atom types", "",
-             f"{box[0]:.10g} {box[1]:.10g} xlo xhi", f"{box[2]:.10g} {box[3]:.10g} ylo yhi",
-             f"{-0.5 * s0.d_bag:.10g} {0.5 * s0.d_bag:.10g} zlo zhi", "", "Atoms", ""]
-    lines += [f"{i + 1} {t} {d:.12g} {rho:.12g} {x:.15g} {y:.15g} 0" for i, (t, d, rho, x, y) in enumerate(rows)]
-    out.write_text("\n".join(lines) + "\n")
-    n_bags_atoms = sum(len(b[0]) for b in bags)
+    write_data(p, out, box, s0.d_bag, title)
     growth = out.with_suffix(".growth")
-    soil_rows = [f"{i + 1} {rows[i][1]:.12g}" for i in range(n_bags_atoms, len(rows))]
-    growth.write_text("# id d_final[m] of the soil disks (an assembly's soil is prepared: its final size)\n"
-                      f"{len(soil_rows)}\n" + "\n".join(soil_rows) + "\n")
+    write_growth(p, growth)
     r0_file = out.with_suffix(".r0")
     text = ["# reference length [m] of every bond (fix bag/chain keyword lengths), bag by bag in chain order"]
     for rec in records:
@@ -273,7 +269,7 @@ def write(out: Path, sources: list[Source], layout: Layout, seed: int, mirror: b
                   soil_d_final=(float(2 * all_soil_r.min()), float(2 * all_soil_r.max())), seed=seed,
                   materials=s0.materials, data=out.name, growth=growth.name,
                   box=[[box[0], box[1]], [box[2], box[3]], [-0.5 * s0.d_bag, 0.5 * s0.d_bag]],
-                  atoms=len(rows), written_by=provenance(argv, "python3 -m soilbag assemble"),
+                  atoms=len(p), written_by=provenance(argv, "python3 -m soilbag assemble"),
                   layout=layout_json, chain_lengths=lengths)
     scene.write(out.parent)
     return scene, layout_json

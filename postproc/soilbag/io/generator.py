@@ -126,7 +126,10 @@ def place_soil(inner: Stadium | Rectangle, d: np.ndarray, rng: np.random.Generat
     return xs, ys
 
 
-def build(specs: list[BagSpec], seed: int, rho_bag: float = 440.0, rho_soil: float = 2650.0) -> Particles:
+RHO_BAG, RHO_SOIL = 440.0, 2650.0    # densities written to the data files (the decks set the materials' own)
+
+
+def build(specs: list[BagSpec], seed: int, rho_bag: float = RHO_BAG, rho_soil: float = RHO_SOIL) -> Particles:
     """All bags (bag particles first, bag by bag, then all soil)."""
     rng = np.random.default_rng(seed)
     cols: dict[str, list] = {k: [] for k in ("x", "y", "d", "d_final", "type", "rho", "bag_of")}

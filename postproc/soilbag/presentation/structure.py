@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from ..analysis.cyclic import run_record  # noqa: E402
 from ..analysis.prep import fabric_tensor  # noqa: E402
 from ..io.readers import ReaderError, read_dump, read_table  # noqa: E402
 from ..io.scene import Scene, SceneError, load as load_scene  # noqa: E402
@@ -34,8 +35,7 @@ DECK = "soilbag_structure"
 
 
 def record(folder: Path) -> dict | None:
-    p = folder / f"run_{DECK}.json"
-    return json.loads(p.read_text()) if p.exists() else None
+    return run_record(folder, DECK)
 
 
 def scene_of(folder: Path, rec: dict | None) -> Scene:
@@ -121,6 +121,7 @@ def analyse(folder: Path) -> dict:
         touch = np.nonzero(F > 0)[0]
         out["loading"] = {"F_max[N/m]": float(F[k]), "s_at_F_max[m]": float(sl[k]), "s_end[m]": float(sl[-1]),
                           "s_contact[m]": float(sl[touch[0]]) if len(touch) else float("nan"),
+                          "p_end[m]": float(d["p_load[m]"][load][-1]),
                           "F_end[N/m]": float(F[-1]), "target_max[N/m]": float(d["target[N/m]"][load].max()),
                           "finished": bool(d["lphase[-]"][load][-1] >= 0)}
     # per bag: first and last rows of bags.txt, soil state at the end against the source
@@ -189,14 +190,11 @@ def figure_structure(folder: Path, res: dict, scene: Scene, out: Path) -> Path |
         ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], "-", color="k", lw=0.6)
         ax.text(rec_b["xc[m]"], rec_b["yc[m]"], str(rec_b["bag"]), ha="center", va="center", fontsize=7, color="w")
     ax.axhline(0, color="#555555", lw=2)
-    v = res
-    if v.get("load") == "footing" and "loading" in v:
-        rec = record(folder) or {}
-        var = rec.get("variables", {})
-        xf, bf = float(var.get("footing_x", 0)), float(var.get("footing_b", scene.B))
-        # the footing's base at the end: its start (decks/soilbag_structure: the assembly's top plus half
-        # a bag particle) less its travel
-        yb = scene.layout["extent[m]"][3] + 0.5 * scene.d_bag - v["loading"]["s_end[m]"]
+    var = (record(folder) or {}).get("variables", {})
+    if res.get("load") == "footing" and "loading" in res and "footing_x" in var:
+        # (no run record: the footing's place is not known, so it is not drawn)
+        xf, bf = float(var["footing_x"]), float(var["footing_b"])
+        yb = res["loading"]["p_end[m]"]              # its base at the end (structure.txt)
         ax.add_patch(plt.Rectangle((xf - 0.5 * bf, yb), bf, 0.25 * scene.H, color="#aa5500", alpha=0.8))
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
     fig.colorbar(sm, ax=ax, label="mean bag tension T [N/m]", shrink=0.8)
