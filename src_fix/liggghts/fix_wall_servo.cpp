@@ -687,6 +687,32 @@ void FixWallServo::build_candidates() {
   list_valid_ = true;
 }
 
+// Applies one contact's force and torque to particle i, records it, and adds the wall's reaction
+// to the sums: F along the axis (towards the particles' side) of what the particle exerts, the
+// other components, and the contact's stiffness and dashpot along the axis.  For the plane
+// (n = the wall normal) these are c.fn, -c.ft, kn and the dashpot exactly (the history has no
+// normal component).
+inline __attribute__((always_inline)) void FixWallServo::book_contact(int i, const double *n, const core::WallContactLaw &law,
+                                const core::WallContactForce &c) {
+  double **x = atom->x, **f = atom->f, **torque = atom->torque;
+  const int ax = axis_;
+  ContactRecord rec;
+  rec.i = i;
+  for (int k = 0; k < 3; ++k) {
+    rec.f[k] = c.fn * n[k] + c.ft[k];
+    rec.xc[k] = x[i][k] - c.lever * n[k];
+    f[i][k] += rec.f[k];
+    torque[i][k] += c.torque[k];
+  }
+  contacts_.push_back(rec);
+  local_[kFn] += side_ * rec.f[ax];  // the particle pushes the wall by -rec.f
+  for (int k = 0; k < 3; ++k)
+    if (k != ax) local_[kFtx + k] -= rec.f[k];
+  local_[kCount] += 1.0;
+  local_[kKc] += law.kn * n[ax] * n[ax];
+  local_[kCc] += core::wall_dashpot(law, atom->rmass[i]) * n[ax] * n[ax];
+}
+
 void FixWallServo::compute_contacts(bool in_setup) {
   if (!list_valid_ || std::fabs(pos_ - list_pos_) > 0.5 * neighbor->skin) build_candidates();
   for (int k = 0; k < kNumSums; ++k) local_[k] = 0.0;
@@ -723,32 +749,6 @@ void FixWallServo::compute_contacts(bool in_setup) {
     core::wall_contact(law, n, p, lever_rule_, dt, update_history, shear_[i], c);
     book_contact(i, n, law, c);
   }
-}
-
-// Applies one contact's force and torque to particle i, records it, and adds the wall's reaction
-// to the sums: F along the axis (towards the particles' side) of what the particle exerts, the
-// other components, and the contact's stiffness and dashpot along the axis.  For the plane
-// (n = the wall normal) these are c.fn, -c.ft, kn and the dashpot exactly (the history has no
-// normal component).
-void FixWallServo::book_contact(int i, const double *n, const core::WallContactLaw &law,
-                                const core::WallContactForce &c) {
-  double **x = atom->x, **f = atom->f, **torque = atom->torque;
-  const int ax = axis_;
-  ContactRecord rec;
-  rec.i = i;
-  for (int k = 0; k < 3; ++k) {
-    rec.f[k] = c.fn * n[k] + c.ft[k];
-    rec.xc[k] = x[i][k] - c.lever * n[k];
-    f[i][k] += rec.f[k];
-    torque[i][k] += c.torque[k];
-  }
-  contacts_.push_back(rec);
-  local_[kFn] += side_ * rec.f[ax];  // the particle pushes the wall by -rec.f
-  for (int k = 0; k < 3; ++k)
-    if (k != ax) local_[kFtx + k] -= rec.f[k];
-  local_[kCount] += 1.0;
-  local_[kKc] += law.kn * n[ax] * n[ax];
-  local_[kCc] += core::wall_dashpot(law, atom->rmass[i]) * n[ax] * n[ax];
 }
 
 // A particle beside a footing (keyword 'extent'): the footing is a rigid body, its base on the
