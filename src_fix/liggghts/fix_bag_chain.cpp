@@ -1002,6 +1002,15 @@ void FixBagChain::rebuild_work() {
     w.r0 = r0_[b];
     work_.push_back(w);
   }
+  // The bond loop in the order of the atoms holding the state (the lower-ID atom
+  // where it is owned), not in bond order: the engine sorts its atoms by space,
+  // so a chain's atoms lie scattered in the per-atom arrays, and in bond order
+  // every bond-step missed the cache (4 times the cost per bond in a structure of
+  // 150 bags).  Ties (an atom holding the state of two bonds) go by bond index.
+  std::sort(work_.begin(), work_.end(), [](const Work &l, const Work &r) {
+    const int kl = l.slot_i >= 0 ? l.i : l.j, kr = r.slot_i >= 0 ? r.i : r.j;
+    return kl != kr ? kl < kr : l.bond < r.bond;
+  });
   int owned_all = 0, missing_all = 0;
   MPI_Allreduce(&owned, &owned_all, 1, MPI_INT, MPI_SUM, world);
   MPI_Allreduce(&missing, &missing_all, 1, MPI_INT, MPI_MAX, world);
@@ -1319,9 +1328,15 @@ void FixBagChain::fill_local() {
   }
   size_local_rows = rows;
   double **x = atom->x;
+  // rows in bond order (the work list is in atom order)
+  local_order_.clear();
+  for (size_t n = 0; n < work_.size(); ++n)
+    if (work_[n].reports()) local_order_.push_back(static_cast<int>(n));
+  std::sort(local_order_.begin(), local_order_.end(),
+            [this](int l, int r) { return work_[l].bond < work_[r].bond; });
   int r = 0;
-  for (const Work &w : work_) {
-    if (!w.reports()) continue;
+  for (const int n : local_order_) {
+    const Work &w = work_[n];
     const Bond &b = bonds_[w.bond];
     // a broken bond's partner may be out of this rank's reach: the gathered centres
     const double *xi = w.i >= 0 ? x[w.i] : &gathered_[7 * (bonds_[w.bond].lo_first ? b.pa : b.pb)];
@@ -1568,6 +1583,6 @@ void FixBagChain::check_restart_ids() {
 
 double FixBagChain::memory_usage() {
   return static_cast<double>(slots_nmax_) * kPerAtom * sizeof(double) +
-         static_cast<double>(work_.capacity()) * sizeof(Work) +
+         static_cast<double>(work_.capacity()) * sizeof(Work) + static_cast<double>(local_order_.capacity()) * sizeof(int) +
          static_cast<double>(local_rows_max_) * size_local_cols * sizeof(double);
 }

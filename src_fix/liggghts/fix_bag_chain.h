@@ -161,6 +161,7 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
   double **slots_;
   int slots_nmax_;
   std::vector<Work> work_;
+  std::vector<int> local_order_;  // fill_local's rows: work_ entries in bond order
   bool periodic_;      // some periodic dimension in the bond plane: minimum images needed
 
   std::vector<double> vector_;
