@@ -92,7 +92,7 @@ BEGIN {
     if (nbad > 0) {
         print "shell rm " out > out
         for (i = 1; i <= nbad; i++) printf "print \"ERROR: %s: %s\"\n", clean(deck), clean(msg[i]) > out
-        print "quit" > out
+        print "${quit_error}" > out
     } else print "shell rm " out > out
     close(out)
     exit 0

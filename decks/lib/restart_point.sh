@@ -51,14 +51,14 @@ begin)
   if [ ! -r "$resume" ] || ! grep -q '^# soilbag_cyclic restart point 1$' "$resume"; then
     { echo "shell rm $inc"
       echo "print 'ERROR: soilbag_cyclic: resume = $resume: not a restart point of this deck (the file resume.in that a test with restart_every > 0 writes in its folder out)'"
-      echo "quit"; } > "$inc"
+      echo '${quit_error}'; } > "$inc"
     exit 0
   fi
   rdir=$(dirname "$resume")
   if [ "$(cd "$rdir" && pwd)" != "$(cd "$out" && pwd)" ]; then
     { echo "shell rm $inc"
       echo "print 'ERROR: soilbag_cyclic: resume = $resume: a restart point continues the test in its own folder ($rdir), not in out = $out'"
-      echo "quit"; } > "$inc"
+      echo '${quit_error}'; } > "$inc"
     exit 0
   fi
   eval "$(sed -n 's/^variable \(resume_[a-z0-9_]*\) equal \([0-9.eE+-]*\)$/\1=\2/p' "$resume")"

@@ -9,6 +9,8 @@
 // styles, and the deck variable `engine` (liggghts or lammps), which the
 // driver defines so that one deck selects its engine-specific include files
 // (decks/lib): `-var engine X` on the command line must name this engine.
+// It also defines `quit_error`, the command a deck ends with after printing an
+// ERROR line ("quit" in LIGGGHTS, "quit 1" in LAMMPS: a failing exit status).
 #include <mpi.h>
 
 #include <cstdio>
@@ -130,6 +132,22 @@ int main(int argc, char **argv) {
       }
     }
   if (!engine_given) args.insert(args.end(), {varsw, engine_name, engine_value});
+  // The deck variable `quit_error`: the command that ends a deck after it printed an
+  // ERROR line, with a failing exit status in both engines (LIGGGHTS 3.8's `quit`
+  // exits 1 and takes no argument; LAMMPS' `quit` exits 0 unless given a status).
+  static char quit_name[] = "quit_error", quit_liggghts[] = "quit", quit_lammps[] = "quit 1";
+  bool quit_given = false;
+  for (size_t i = 1; i + 1 < args.size(); ++i)
+    if ((!std::strcmp(args[i], "-var") || !std::strcmp(args[i], "-v")) && !std::strcmp(args[i + 1], "quit_error"))
+      quit_given = true;
+  if (quit_given) {
+    if (rank == 0)
+      std::fprintf(stderr, "ERROR: -var quit_error: the driver sets it (the engine's command that ends a deck with a "
+                   "failing exit status); leave -var quit_error out\n");
+    MPI_Finalize();
+    return 1;
+  }
+  args.insert(args.end(), {varsw, quit_name, std::strcmp(engine_value, "lammps") == 0 ? quit_lammps : quit_liggghts});
 
   if (help) {
     // The engine prints help from inside its constructor and exits; build it

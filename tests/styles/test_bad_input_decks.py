@@ -200,3 +200,19 @@ def test_good_values_pass_the_checks(tmp_path):
     assert res.returncode == 0, res.errors()
     assert len((tmp_path / "stress.txt").read_text().splitlines()) == 2     # title + the row of step 200
     assert not list(tmp_path.glob(".check_vars_*")), "the verdict files remove themselves"
+
+
+@pytest.mark.parametrize("name", ["stress_region rule", "damping_demo alpha 1", "servo_compression kn_soil 0.1x"])
+def test_a_bad_variable_fails_the_run_in_lammps_too(tmp_path, scene, name):
+    """LAMMPS' plain `quit` exits 0: the decks end with the driver's ${quit_error} (`quit 1`
+    there), so a deck stopped on bad input fails in both engines (a script or a batch
+    scheduler sees the failure)."""
+    from soilbag.io.runner import engine_available
+    if not engine_available("lammps"):
+        pytest.skip("lammps driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev libfmt-dev)")
+    case = next(k for k in CASES if k.name == name)
+    res = run_deck(DECKS / case.deck, tmp_path, np=1, variables={"libdir": LIB, "out": tmp_path, **case.variables},
+                   check=False, timeout=60, record=False, engine="lammps")
+    assert res.returncode != 0, f"{name}: exited 0 in LAMMPS"
+    assert "Loop time" not in res.output
+    assert res.errors()[0] == f"ERROR: {case.expect}"

@@ -163,7 +163,7 @@ def read_deck(deck: str | Path, given: Mapping[str, object] | None = None,
     base = Path(cwd) if cwd is not None else Path.cwd()
     g = {k: str(v) for k, v in (given or {}).items()}
     out = DeckVariables(deck, given=g)
-    r = _Resolver({**g, "engine": engine})
+    r = _Resolver({**g, "engine": engine, "quit_error": "quit 1" if engine == "lammps" else "quit"})
 
     def walk(path: Path, depth: int = 0):
         if depth > 10 or path in out.files:

@@ -125,6 +125,9 @@ def check_variables(deck: Path, variables: Mapping[str, object], cwd: Path, extr
     if "engine" in names:
         raise DeckError(f"deck {deck.name}: -var engine: the driver sets the variable engine ({engine}); "
                         "choose the engine by its driver (--engine) instead")
+    if "quit_error" in names:
+        raise DeckError(f"deck {deck.name}: -var quit_error: the driver sets it (the engine's command that ends a "
+                        "deck with a failing exit status)")
     info = read_deck(deck, {str(k): v for k, v in variables.items()}, cwd, engine=engine)
     unknown = info.unknown(names)
     if unknown:

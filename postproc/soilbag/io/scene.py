@@ -236,7 +236,7 @@ class Scene:
                       f'if "${{{name}}} != ${{scene_{name}}}" then &',
                       f"  \"print 'ERROR: scene ${{scenedir}}/{SCENE_FILE}: {what} is ${{scene_{name}}}{u}, but the "
                       f"command line gives -var {name} ${{{name}}}; the geometry comes from the scene (generate "
-                      f"another sample to change it)'\" quit"]
+                      f"another sample to change it)'\" \"${{quit_error}}\""]
         return "\n".join(lines) + "\n"
 
     def write(self, folder: Path) -> tuple[Path, Path]:
