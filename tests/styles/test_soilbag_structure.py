@@ -131,3 +131,67 @@ def test_a_strip_footing_loads_the_wall(structure):
     assert summ["loading"]["F_max[N/m]"] == pytest.approx(1000, rel=0.05)
     report = (out / "report.md").read_text()
     assert "No soil left its bag" in report and "| 5 | 1 |" in report
+
+
+def first_rows(out, last_step=300):
+    d = read_table(out / "bags.txt")
+    keep = d["step[-]"] <= last_step
+    return {k: v[keep] for k, v in d.items()}
+
+
+@pytest.mark.parametrize("np_,px,py", [(2, 1, 2), (2, 2, 1), (4, 2, 2)], ids=["np2_1x2", "np2_2x1", "np4_2x2"])
+def test_processor_grids_give_the_per_bag_outputs_of_one_rank(structure, settled, np_, px, py):
+    """procs_x / procs_y set the grid the engine uses (its screen line), and the chains cut by
+    any grid, at 2 and 4 ranks (4 oversubscribed), give the 1-rank per-bag outputs in the
+    first steps."""
+    base, wall = structure
+    out = base / f"grid_np{np_}_{px}x{py}"
+    res = run_deck(DECK, out, np=np_, timeout=600,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, **SETTLE,
+                              "settle_max": 1, "procs_x": px, "procs_y": py, "dump_final": 0})
+    assert f"{px} by {py} by 1 MPI processor grid" in res.output
+    one, this = first_rows(settled[1]), first_rows(out)
+    assert len(this["step[-]"]) == len(one["step[-]"]) == 15
+    for key in ("T_mean[N/m]", "T_max[N/m]", "L[m]", "area[m^2]", "xc[m]", "yc[m]"):
+        np.testing.assert_allclose(this[key], one[key], rtol=1e-8, atol=1e-12, err_msg=key)
+
+
+@pytest.mark.parametrize("np_", [1, 2])
+def test_load_balancing_is_refused_in_liggghts_by_name(structure, np_):
+    base, wall = structure
+    out = base / f"balance_liggghts_np{np_}"
+    res = run_deck(DECK, out, np=np_, timeout=120, check=False,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "balance_every": 100})
+    assert res.returncode != 0 and "Loop time" not in res.output
+    assert res.errors()[0] == (
+        "ERROR: soilbag_structure: balance_every = 100, but LIGGGHTS 3.8 has no load balancing (no fix balance); "
+        "run the deck in LAMMPS (python3 -m soilbag deck ... --engine lammps), or set the processor grid with "
+        "procs_x and procs_y (docs/large_scenes.md)")
+
+
+def test_a_processor_grid_that_is_not_the_ranks_stops_the_deck(structure):
+    base, wall = structure
+    out = base / "grid_mismatch"
+    res = run_deck(DECK, out, np=2, timeout=120, check=False,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "procs_x": 2, "procs_y": 2})
+    assert res.returncode != 0 and "Loop time" not in res.output
+    assert any("processors" in e.lower() for e in res.errors()), res.errors()
+
+
+def test_lammps_balances_the_structure_and_refuses_per_fix_timing(structure):
+    from soilbag.io.runner import engine_available
+    if not engine_available("lammps"):
+        pytest.skip("lammps driver not built (CMake found no LAMMPS: apt-get install lammps liblammps-dev libfmt-dev)")
+    base, wall = structure
+    out = base / "balance_lammps"
+    res = run_deck(DECK, out, np=2, timeout=600, engine="lammps",
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, **SETTLE, "settle_max": 1,
+                              "balance_every": 100, "dump_final": 0})
+    log = (out / "log.lammps").read_text()
+    assert "fix balance all balance 100 1.05 shift xy 10 1.05" in log
+    d = read_table(out / "structure.txt")
+    assert d["step[-]"][-1] == 2000 and np.all(d["outside[-]"] == 0)
+    out = base / "timing_lammps"
+    res = run_deck(DECK, out, np=1, timeout=120, check=False, engine="lammps",
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "timing": 1})
+    assert res.returncode != 0 and res.errors()[0].startswith("ERROR: soilbag_structure: timing = 1 needs LIGGGHTS")
