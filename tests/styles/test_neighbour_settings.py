@@ -75,12 +75,12 @@ def test_shipped_settings_miss_no_contact(tmp_path, ranks):
 def test_shipped_settings_give_the_forces_of_a_conservative_setting(tmp_path):
     """The first 600 steps (before round-off differences of the summation order,
     which the neighbour lists change, have grown): same contacts, same forces.
-    Without tangential stiffness: LIGGGHTS 3.8 keeps the tangential history of a
-    pair that separates while the pair stays in the neighbour list (its
-    surfacesClose reset runs only within contact_distance_factor x the radius
-    sum), so with friction a pair that touches again resumes an old shear in
-    the setting with the larger skin, and the forces differ there by design of
-    the engine, not by a missed contact (README, known engine behaviour)."""
+    Without tangential stiffness: with it the two settings' forces part within
+    the 600 steps (the next test), and a missed contact could not be told from
+    that.  Why they part is not pinned down: not a kept history (both engines
+    reset a separated pair's spring, tests/styles/test_tangential_history.py);
+    a candidate is the summation order's round-off flipping a contact between
+    sticking and sliding, which is amplified at once."""
     shipped, safe = tmp_path / "shipped", tmp_path / "conservative"
     run("neighbour_contacts.in", shipped, libdir=LIB, steps=600, kt=0)
     run("neighbour_contacts.in", safe, libdir=LIB, steps=600, kt=0, settings=settings(safe, CONSERVATIVE))
@@ -105,13 +105,14 @@ def test_an_unsafe_setting_is_caught(tmp_path):
     assert n > 0
 
 
-def test_engine_keeps_the_shear_of_separated_pairs_in_the_list(tmp_path):
+def test_with_friction_the_two_settings_part(tmp_path):
     """The reason the force comparison above runs without tangential stiffness:
-    with it, the same contacts (no miss in either setting) carry different
-    forces once a pair that separated touches again, because LIGGGHTS 3.8 resets
-    the shear history only when a pair leaves the neighbour list, and with the
-    larger skin it stays.  If a future engine resets the history at separation,
-    this test fails and the settings stop being part of the physics."""
+    with it, the same contacts (no miss in either setting) carry forces that
+    differ by more than 1e-6 N within 600 steps.  (Not because a separated pair
+    keeps its spring in one setting: it does in neither, see
+    tests/styles/test_tangential_history.py.)  If a future engine makes the two
+    settings agree with friction too, this test fails and the comparison above
+    can take friction back."""
     shipped, safe = tmp_path / "shipped", tmp_path / "conservative"
     run("neighbour_contacts.in", shipped, libdir=LIB, steps=600)
     run("neighbour_contacts.in", safe, libdir=LIB, steps=600, settings=settings(safe, CONSERVATIVE))
