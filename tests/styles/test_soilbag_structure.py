@@ -195,3 +195,25 @@ def test_lammps_balances_the_structure_and_refuses_per_fix_timing(structure):
     res = run_deck(DECK, out, np=1, timeout=120, check=False, engine="lammps",
                    variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "timing": 1})
     assert res.returncode != 0 and res.errors()[0].startswith("ERROR: soilbag_structure: timing = 1 needs LIGGGHTS")
+
+
+def test_a_run_without_a_record_is_post_processed_from_its_scene_note(structure, tmp_path):
+    """A batch job runs the driver itself (srun, no python3 -m soilbag deck, so no run record)
+    with the scene elsewhere: the deck's scene_used.txt (the run's working directory and
+    scenedir as given, here relative) leads soilbag post to the scene."""
+    import os
+    from soilbag.io.runner import driver_path, mpirun_path
+    base, wall = structure
+    out = tmp_path / "job"
+    rel = os.path.relpath(wall, tmp_path)
+    cmd = [str(mpirun_path()), "-np", "2", str(driver_path(None, "liggghts")), "-in", str(DECK),
+           "-var", "libdir", str(ROOT / "decks/lib"), "-var", "out", "job", "-var", "scenedir", rel,
+           "-var", "settle_max", "1", "-var", "every", "1000", "-var", "tol", "1e-12"]
+    res = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stdout[-2000:]
+    assert not (out / "run_soilbag_structure.json").exists()
+    assert (out / "scene_used.txt").read_text().split() == [str(tmp_path), rel]
+    res = subprocess.run([sys.executable, "-m", "soilbag", "post", str(out)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    import json
+    assert json.loads((out / "structure_summary.json").read_text())["nbags"] == 5

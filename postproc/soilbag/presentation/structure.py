@@ -39,11 +39,24 @@ def record(folder: Path) -> dict | None:
 
 
 def scene_of(folder: Path, rec: dict | None) -> Scene:
-    """The run's scene: its record's scenedir, else the folder's own scene.json."""
+    """The run's scene: its record's scenedir, else the scenedir the deck wrote to
+    scene_used.txt (a run without a record: the bare driver, a batch job), else the
+    folder's own scene.json."""
     if rec and "scenedir" in rec.get("variables", {}):
         d = Path(rec["variables"]["scenedir"])
         if not d.is_absolute():
             d = Path(rec.get("cwd", folder)) / d
+        return load_scene(d)
+    used = folder / "scene_used.txt"
+    if used.exists():
+        lines = [line.strip() for line in used.read_text().splitlines() if line.strip()]
+        if len(lines) != 2:
+            raise SceneError(f"{used}: expected two lines (the run's working directory, its scenedir), got "
+                             f"{len(lines)}")
+        d = Path(lines[1]) if Path(lines[1]).is_absolute() else Path(lines[0]) / lines[1]
+        if not (d / "scene.json").exists():
+            raise SceneError(f"{used}: the run's scene {d} has no scene.json (moved since the run?); give the "
+                             f"folder's scene back, or copy its scene.json, scene.in and data files there")
         return load_scene(d)
     return load_scene(folder)
 
