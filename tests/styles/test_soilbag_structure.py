@@ -217,3 +217,47 @@ def test_a_run_without_a_record_is_post_processed_from_its_scene_note(structure,
     assert res.returncode == 0, res.stderr
     import json
     assert json.loads((out / "structure_summary.json").read_text())["nbags"] == 5
+
+
+def test_a_settled_structure_is_loaded_without_settling_again(structure, settled):
+    """settled = an earlier run's structure.restart: the loading starts from that state (the
+    bag bonds' state read back from the restart: the mean tension at the first step is the
+    settled one), settles nothing, and the report takes the settling from that run."""
+    base, wall = structure
+    src = settled[1]
+    out = base / "from_settled"
+    top = [b for b in load_scene(wall).layout["bags"] if b["course"] == 1][0]
+    res = run_deck(DECK, out, np=2, timeout=600,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall,
+                              "settled": src / "structure.restart", "load": "footing", "footing_b": 0.1,
+                              "footing_x": top["xc[m]"], "preload": 100, "fmax": 1000, "rate": 2e4,
+                              "hold_peak": 0.1})
+    assert "SETTLED (by an earlier run" in res.output and "LOADED" in res.output
+    d, s = read_table(out / "structure.txt"), read_table(src / "structure.txt")
+    assert np.all(d["phase[-]"] == 2) and d["step[-]"][0] > s["step[-]"][-1]
+    # the settled state: the first loading row's bag tension and weight are the settling's last
+    assert d["W[N/m]"][0] == pytest.approx(s["W[N/m]"][-1], rel=1e-12)
+    assert d["T_mean[N/m]"][0] == pytest.approx(s["T_mean[N/m]"][-1], rel=0.05)
+    hold = d["lphase[-]"] == 3
+    assert d["F_floor[N/m]"][hold][-1] == pytest.approx(d["W[N/m]"][hold][-1] + d["F_load[N/m]"][hold][-1],
+                                                        rel=0.02)
+    res = subprocess.run([sys.executable, "-m", "soilbag", "post", str(out)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    import json
+    summ = json.loads((out / "structure_summary.json").read_text())
+    assert summ["settling"]["by"] == str(src) and summ["settling"]["steps[-]"] == int(s["step[-]"][-1])
+    assert "Settled by an earlier run" in (out / "report.md").read_text()
+
+
+@pytest.mark.parametrize("what", ["missing", "same folder"])
+def test_a_bad_settled_file_stops_the_deck_by_name(structure, settled, tmp_path, what):
+    base, wall = structure
+    src = settled[1]
+    path, out = ((tmp_path / "nothing.restart", tmp_path / "out") if what == "missing"
+                 else (src / "structure.restart", src))
+    res = run_deck(DECK, out, np=1, timeout=120, check=False, record=False,
+                   variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, "settled": path})
+    assert res.returncode != 0 and "Loop time" not in res.output
+    first = res.errors()[0]
+    assert first.startswith(f"ERROR: soilbag_structure: settled = {path}: "), first
+    assert ("no such readable file" in first) if what == "missing" else ("whose tables this run would overwrite" in first)

@@ -49,7 +49,8 @@ def scene_of(folder: Path, rec: dict | None) -> Scene:
         return load_scene(d)
     used = folder / "scene_used.txt"
     if used.exists():
-        lines = [line.strip() for line in used.read_text().splitlines() if line.strip()]
+        lines = [line.strip() for line in used.read_text().splitlines()
+                 if line.strip() and not line.startswith("settled ")]
         if len(lines) != 2:
             raise SceneError(f"{used}: expected two lines (the run's working directory, its scenedir), got "
                              f"{len(lines)}")
@@ -101,6 +102,21 @@ def source_state(folder: Path, r_bag: float) -> tuple[float, float]:
                       tuple(c[f"c_pgl[{k}]"] for k in (1, 2, 4, 5)))
 
 
+def settled_by(folder: Path, rec: dict | None) -> Path | None:
+    """The folder of the earlier run whose settled state this run loaded (the deck's
+    `settled`), else None."""
+    used = folder / "scene_used.txt"
+    if used.exists():
+        for line in used.read_text().splitlines():
+            if line.startswith("settled "):
+                return Path(line.split(None, 1)[1].strip())
+    v = (rec or {}).get("variables", {}).get("settled", "none")
+    if v != "none":
+        p = Path(v)
+        return (p if p.is_absolute() else Path(rec.get("cwd", folder)) / p).parent
+    return None
+
+
 def analyse(folder: Path) -> dict:
     folder = Path(folder)
     rec = record(folder)
@@ -112,17 +128,28 @@ def analyse(folder: Path) -> dict:
     bags = read_table(folder / "bags.txt")
     settle = d["phase[-]"] == 1
     load = d["phase[-]"] == 2
+    # a run that loaded a structure settled by an earlier run: the settling is that run's
+    source = settled_by(folder, rec)
+    ds, rec_s = d, rec
+    if source is not None and not settle.any():
+        if not (source / "structure.txt").exists():
+            raise ReaderError(f"{folder}: it loaded the structure settled in {source}, which has no structure.txt "
+                              "(moved since?)")
+        ds, rec_s = read_table(source / "structure.txt"), record(source)
+        settle = ds["phase[-]"] == 1
     if not settle.any():
         raise ReaderError(f"{folder / 'structure.txt'}: no settling rows (phase 1)")
     k_end = np.nonzero(settle)[0][-1]
+    settle_vars = (rec_s or {}).get("variables", {})
     out = {"folder": str(folder), "scene": str(scene.source), "nbags": scene.nbags, "atoms": scene.atoms,
            "layout": {k: scene.layout[k] for k in ("courses", "per_course", "bond", "batter[deg]", "gap[m]")},
            "load": variables.get("load", "?"), "gravity[m/s^2]": float(variables.get("gravity", "nan")),
-           "settling": {"steps[-]": int(d["step[-]"][k_end]), "t[s]": float(d["t[s]"][k_end]),
-                        "force_ratio[-]": float(d["force_ratio[-]"][k_end]),
-                        "tol[-]": float(variables.get("tol", "nan")),
-                        "F_floor[N/m]": float(d["F_floor[N/m]"][k_end]), "W[N/m]": float(d["W[N/m]"][k_end]),
-                        "T_mean[N/m]": float(d["T_mean[N/m]"][k_end])},
+           "settling": {"steps[-]": int(ds["step[-]"][k_end]), "t[s]": float(ds["t[s]"][k_end]),
+                        "force_ratio[-]": float(ds["force_ratio[-]"][k_end]),
+                        "tol[-]": float(settle_vars.get("tol", "nan")),
+                        "F_floor[N/m]": float(ds["F_floor[N/m]"][k_end]), "W[N/m]": float(ds["W[N/m]"][k_end]),
+                        "T_mean[N/m]": float(ds["T_mean[N/m]"][k_end]),
+                        "by": str(source) if source is not None else None},
            "outside_max[-]": int(d["outside[-]"].max()), "stretched_max[-]": int(d["stretched[-]"].max()),
            "strain_max[-]": float(d["strain_max[-]"].max())}
     s = out["settling"]
@@ -285,9 +312,13 @@ def post_structure(folder: Path) -> dict[str, Path]:
     if res["stretched_max[-]"] > 0:
         trust.append(f"**{res['stretched_max[-]']} bond(s) beyond the leak limit** (largest bond strain "
                      f"{res['strain_max[-]']:.3f})")
-    if not s["settled"]:
+    if np.isnan(s["tol[-]"]):
+        trust.append(f"**the settling's tol is not known** (its run has no run record): it ended at the force "
+                     f"ratio {s['force_ratio[-]']:.2e}, floor force / weight {s['floor_over_weight[-]']:.4f}")
+    elif not s["settled"]:
         trust.append(f"**the settling did not reach the force ratio tol = {s['tol[-]']:g}** (it ended at "
-                     f"{s['force_ratio[-]']:.2e}): the start of the loading is not at rest")
+                     f"{s['force_ratio[-]']:.2e}, floor force / weight {s['floor_over_weight[-]']:.4f}): the "
+                     "start of the loading is not at rest")
     L = res["layout"]
     lines = [f"# Structure `{folder.name}`", "",
              f"{scene.describe()}; {scene.atoms} atoms. Layout: {L['courses']} course(s) of {L['per_course']}, "
@@ -301,8 +332,11 @@ def post_structure(folder: Path) -> dict[str, Path]:
     lines += ["## Can the numbers be trusted?", ""]
     lines += ([f"* {t}" for t in trust] if trust else ["* No soil left its bag, no bond passed the leak limit, and "
                                                        "the settling reached its force ratio."]) + [""]
-    lines += ["## Settling under gravity", "",
-              "| quantity | value |", "|---|---|",
+    lines += ["## Settling under gravity", ""]
+    if s.get("by"):
+        lines += [f"Settled by an earlier run, in `{s['by']}` (this run loaded its structure.restart: deck "
+                  "variable `settled`); the figures below are that run's.", ""]
+    lines += ["| quantity | value |", "|---|---|",
               f"| steps, simulated time | {s['steps[-]']}, {s['t[s]']:.3g} s |",
               f"| force ratio at the end (tol) | {s['force_ratio[-]']:.2e} ({s['tol[-]']:g}) |",
               f"| floor force / weight | {s['F_floor[N/m]']:.1f} / {s['W[N/m]']:.1f} N/m = "
