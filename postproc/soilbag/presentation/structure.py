@@ -273,7 +273,12 @@ def figure_bags(folder: Path, res: dict, out: Path) -> Path:
     return out
 
 
-def figure_load(folder: Path, out: Path) -> Path | None:
+def travel_word(load: str) -> str:
+    """What the load plate's travel is: a footing settles, a lateral plate pushes."""
+    return "displacement" if load == "lateral" else "settlement"
+
+
+def figure_load(folder: Path, out: Path, load_kind: str = "footing") -> Path | None:
     d = read_table(folder / "structure.txt")
     load = d["phase[-]"] == 2
     if not load.any():
@@ -283,9 +288,11 @@ def figure_load(folder: Path, out: Path) -> Path | None:
     s0 = s[touch[0]] if len(touch) else 0.0
     fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
     ax.plot(1e3 * (s - s0), 1e-3 * F, "-", lw=1)
-    ax.set_xlabel("settlement from the first contact [mm]")
+    word = travel_word(load_kind)
+    ax.set_xlabel(f"{word} from the first contact [mm]"
+                  + (" (the plate's travel into the wall)" if load_kind == "lateral" else ""))
     ax.set_ylabel("load plate force F [kN/m]")
-    ax.set_title(f"{folder.name}: load against settlement")
+    ax.set_title(f"{folder.name}: load against {word}")
     ax.grid(alpha=0.3)
     fig.savefig(out, dpi=130)
     plt.close(fig)
@@ -302,7 +309,7 @@ def post_structure(folder: Path) -> dict[str, Path]:
     scene = scene_of(folder, record(folder))
     figs = {"structure": figure_structure(folder, res, scene, folder / "structure.png"),
             "bags": figure_bags(folder, res, folder / "bags.png"),
-            "load_settlement": figure_load(folder, folder / "load_settlement.png")}
+            "load_settlement": figure_load(folder, folder / "load_settlement.png", res["load"])}
     figs = {k: v for k, v in figs.items() if v}
     s = res["settling"]
     trust = []
@@ -346,9 +353,9 @@ def post_structure(folder: Path) -> dict[str, Path]:
         ld = res["loading"]
         lines += ["## Loading", "",
                   f"Largest load plate force {ld['F_max[N/m]'] / 1e3:.3g} kN/m (program peak "
-                  f"{ld['target_max[N/m]'] / 1e3:.3g} kN/m) at a settlement of "
+                  f"{ld['target_max[N/m]'] / 1e3:.3g} kN/m) at a {travel_word(res['load'])} of "
                   f"{1e3 * (ld['s_at_F_max[m]'] - ld['s_contact[m]']):.2f} mm from the first contact (the plate "
-                  f"travelled {1e3 * ld['s_contact[m]']:.2f} mm before it); settlement at the end "
+                  f"travelled {1e3 * ld['s_contact[m]']:.2f} mm before it); {travel_word(res['load'])} at the end "
                   f"{1e3 * (ld['s_end[m]'] - ld['s_contact[m]']):.2f} mm (load_settlement.png).", ""]
     lines += ["## Every bag", "",
               "Tension and strain at the first output and at the end (bags.txt); the soil's porosity in the bag's "
