@@ -1,7 +1,7 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, soak, stability, biaxial, study, failure, ensemble, clean, help.
+# Other targets: deps, configure, build, bench, scale, soak, stability, biaxial, study, failure, ensemble, clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
@@ -9,6 +9,7 @@
 #            ENGINE (the engine of `make run`: liggghts, default, or lammps: build/lmp-soilbag),
 #            BENCH_ARGS (options of bench/run_benchmarks.py, e.g. "--only deck_cyclic --baseline old"),
 #            SOAK_ARGS (options of bench/soak.py, e.g. "--cycles 5 --B 0.2 --H 0.06 --count 100"),
+#            SCALE_ARGS (options of bench/structure_scale/bench.py, e.g. "--parts scale --sizes 2 16"),
 #            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1"),
 #            ENSEMBLE_ARGS (options of python3 -m soilbag ensemble, e.g. "--seeds 1 2 3 -- --cycles 1"),
 #            STUDY_PART (make study: accuracy, quasistatic or both, default both).
@@ -23,6 +24,7 @@ CMAKE_ARGS ?=
 RUN_ARGS ?=
 BENCH_ARGS ?=
 SOAK_ARGS ?=
+SCALE_ARGS ?=
 STUDY_PART ?= both
 
 export PYTHONPATH := $(CURDIR)/postproc$(if $(PYTHONPATH),:$(PYTHONPATH))
@@ -31,12 +33,12 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench soak stability biaxial study failure ensemble clean help
+.PHONY: all run test deps configure build bench scale soak stability biaxial study failure ensemble clean help
 
 all: build
 
 help:
-	@sed -n '1,10p' Makefile
+	@sed -n '1,/^$$/p' Makefile
 
 deps:
 	@scripts/ensure-deps
@@ -58,6 +60,12 @@ run: build
 
 bench: build
 	@"$(py)" bench/run_benchmarks.py --build $(BUILD) $(BENCH_ARGS)
+
+# Structures at scale (issue 15; docs/large_scenes.md): cost per particle-step at 10^3-10^5
+# particles, 1 and 2 ranks, the engine's own part, processor grids and fix balance (LAMMPS) on a
+# tall wall, the physics at 1, 2 and 4 ranks; runs/bench/structure_scale/structure_scale.md
+scale: build
+	@"$(py)" bench/structure_scale/bench.py --build $(BUILD) --out runs/bench/structure_scale $(SCALE_ARGS)
 
 # Soak (issue 12; docs/soak.md): 20 cycles of the paper's test, lost particles, the energy balance
 # per cycle and the ranks' memory over time; SOAK_ARGS="--B 0.2 --H 0.06 --count 100" for a smaller bag

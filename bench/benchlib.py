@@ -49,7 +49,7 @@ def median(xs):
 
 # The package's styles (the fixes this package adds); everything else in a
 # deck's loop is the engine's own work.
-PACKAGE_STYLES = ("bag/chain", "damping/cundall", "energy/balance", "stress/region", "timestep/critical",
+PACKAGE_STYLES = ("bag/chain", "bag/chain/segments", "check/finite", "damping/cundall", "energy/balance", "stress/region", "timestep/critical",
                   "wall/servo")
 # The engine's parts reported beside the styles: its timer lines, and the
 # integrator fixes (inside "Modfy" of the timer, so listed apart).
