@@ -38,6 +38,22 @@ def record(folder: Path) -> dict | None:
     return run_record(folder, DECK)
 
 
+def scene_used(folder: Path) -> tuple[Path, Path | None] | None:
+    """The deck's scene_used.txt: (the run's scene folder, the folder of the run that settled
+    the structure or None), else None when the folder has no such note."""
+    used = folder / "scene_used.txt"
+    if not used.exists():
+        return None
+    lines = [line.strip() for line in used.read_text().splitlines() if line.strip()]
+    plain = [line for line in lines if not line.startswith("settled ")]
+    if len(plain) != 2:
+        raise SceneError(f"{used}: expected two lines (the run's working directory, its scenedir), got "
+                         f"{len(plain)}")
+    cwd, given = plain
+    settled = [Path(line.split(None, 1)[1]) for line in lines if line.startswith("settled ")]
+    return (Path(given) if Path(given).is_absolute() else Path(cwd) / given), (settled[0] if settled else None)
+
+
 def scene_of(folder: Path, rec: dict | None) -> Scene:
     """The run's scene: its record's scenedir, else the scenedir the deck wrote to
     scene_used.txt (a run without a record: the bare driver, a batch job), else the
@@ -47,17 +63,13 @@ def scene_of(folder: Path, rec: dict | None) -> Scene:
         if not d.is_absolute():
             d = Path(rec.get("cwd", folder)) / d
         return load_scene(d)
-    used = folder / "scene_used.txt"
-    if used.exists():
-        lines = [line.strip() for line in used.read_text().splitlines()
-                 if line.strip() and not line.startswith("settled ")]
-        if len(lines) != 2:
-            raise SceneError(f"{used}: expected two lines (the run's working directory, its scenedir), got "
-                             f"{len(lines)}")
-        d = Path(lines[1]) if Path(lines[1]).is_absolute() else Path(lines[0]) / lines[1]
+    used = scene_used(folder)
+    if used is not None:
+        d = used[0]
         if not (d / "scene.json").exists():
-            raise SceneError(f"{used}: the run's scene {d} has no scene.json (moved since the run?); give the "
-                             f"folder's scene back, or copy its scene.json, scene.in and data files there")
+            raise SceneError(f"{folder / 'scene_used.txt'}: the run's scene {d} has no scene.json (moved since the "
+                             "run?); give the folder's scene back, or copy its scene.json, scene.in and data files "
+                             "there")
         return load_scene(d)
     return load_scene(folder)
 
@@ -105,11 +117,9 @@ def source_state(folder: Path, r_bag: float) -> tuple[float, float]:
 def settled_by(folder: Path, rec: dict | None) -> Path | None:
     """The folder of the earlier run whose settled state this run loaded (the deck's
     `settled`), else None."""
-    used = folder / "scene_used.txt"
-    if used.exists():
-        for line in used.read_text().splitlines():
-            if line.startswith("settled "):
-                return Path(line.split(None, 1)[1].strip())
+    used = scene_used(folder)
+    if used is not None and used[1] is not None:
+        return used[1]
     v = (rec or {}).get("variables", {}).get("settled", "none")
     if v != "none":
         p = Path(v)
