@@ -246,6 +246,10 @@ def figure_structure(folder: Path, res: dict, scene: Scene, out: Path) -> Path |
         xf, bf = float(var["footing_x"]), float(var["footing_b"])
         yb = res["loading"]["p_end[m]"]              # its base at the end (structure.txt)
         ax.add_patch(plt.Rectangle((xf - 0.5 * bf, yb), bf, 0.25 * scene.H, color="#aa5500", alpha=0.8))
+    if res.get("load") == "lateral" and "loading" in res:
+        # the lateral plate at the end (structure.txt's p_load), over the structure's height
+        xp = res["loading"]["p_end[m]"]
+        ax.add_patch(plt.Rectangle((xp, 0.0), 0.25 * scene.H, ymax, color="#aa5500", alpha=0.8))
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, tmax))
     fig.colorbar(sm, ax=ax, label="mean bag tension T [N/m]", shrink=0.8)
     ax.set_aspect("equal")
