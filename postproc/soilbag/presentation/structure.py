@@ -38,6 +38,18 @@ def record(folder: Path) -> dict | None:
     return run_record(folder, DECK)
 
 
+def run_variables(folder: Path, rec: dict | None) -> dict:
+    """The deck variables of a run: its run record's, else the few the deck writes to
+    deck_vars.txt (a run without a record: the bare driver, a batch job), else none."""
+    if rec and rec.get("variables"):
+        return rec["variables"]
+    note = folder / "deck_vars.txt"
+    if not note.exists():
+        return {}
+    words = note.read_text().split()
+    return dict(zip(words[0::2], words[1::2]))
+
+
 def scene_used(folder: Path) -> tuple[Path, Path | None] | None:
     """The deck's scene_used.txt: (the run's scene folder, the folder of the run that settled
     the structure or None), else None when the folder has no such note."""
@@ -133,7 +145,7 @@ def analyse(folder: Path) -> dict:
     scene = scene_of(folder, rec)
     if not scene.layout:
         raise SceneError(f"{folder}: the run's scene is not an assembly (python3 -m soilbag assemble)")
-    variables = (rec or {}).get("variables", {})
+    variables = run_variables(folder, rec)
     d = read_table(folder / "structure.txt")
     bags = read_table(folder / "bags.txt")
     settle = d["phase[-]"] == 1
@@ -150,7 +162,7 @@ def analyse(folder: Path) -> dict:
     if not settle.any():
         raise ReaderError(f"{folder / 'structure.txt'}: no settling rows (phase 1)")
     k_end = np.nonzero(settle)[0][-1]
-    settle_vars = (rec_s or {}).get("variables", {})
+    settle_vars = run_variables(source, rec_s) if source is not None and ds is not d else variables
     out = {"folder": str(folder), "scene": str(scene.source), "nbags": scene.nbags, "atoms": scene.atoms,
            "layout": {k: scene.layout[k] for k in ("courses", "per_course", "bond", "batter[deg]", "gap[m]")},
            "load": variables.get("load", "?"), "gravity[m/s^2]": float(variables.get("gravity", "nan")),
@@ -240,7 +252,7 @@ def figure_structure(folder: Path, res: dict, scene: Scene, out: Path) -> Path |
         ax.plot(np.r_[x, x[:1]], np.r_[y, y[:1]], "-", color="k", lw=0.6)
         ax.text(rec_b["xc[m]"], rec_b["yc[m]"], str(rec_b["bag"]), ha="center", va="center", fontsize=7, color="w")
     ax.axhline(0, color="#555555", lw=2)
-    var = (record(folder) or {}).get("variables", {})
+    var = run_variables(folder, record(folder))
     if res.get("load") == "footing" and "loading" in res and "footing_x" in var:
         # (no run record: the footing's place is not known, so it is not drawn)
         xf, bf = float(var["footing_x"]), float(var["footing_b"])
