@@ -14,7 +14,7 @@ import pytest
 
 from soilbag.studies import biaxial
 from soilbag.io import generator as geometry
-from soilbag.io.runner import ROOT, run_deck
+from soilbag.io.runner import ROOT, engine_available, run_deck
 
 DECK = ROOT / biaxial.DECK
 LIBDIR = ROOT / "decks" / "lib"
@@ -34,18 +34,28 @@ def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("biaxial")
     files = sample(base / "sample")
     out = {}
-    for np_ in (1, 2):
-        folder = base / f"np{np_}"
-        res = run_deck(DECK, folder, np=np_, variables={**files, **REDUCED, "out": folder, "sigma3": SIGMA3,
-                                                        "rate": RATE})
+    cases = [(1, "liggghts"), (2, "liggghts")] + ([("lammps", "lammps")] if engine_available("lammps") else [])
+    for key, engine in cases:
+        np_ = 1 if key == "lammps" else key
+        folder = base / f"{engine}_np{np_}"
+        res = run_deck(DECK, folder, np=np_, engine=engine,
+                       variables={**files, **REDUCED, "out": folder, "sigma3": SIGMA3, "rate": RATE})
         assert not res.warnings(), res.warnings()
-        print(f"{np_} rank(s): {res.wall_time:.1f} s")
-        out[np_] = folder
+        print(f"{engine}, {np_} rank(s): {res.wall_time:.1f} s")
+        out[key] = folder
     return out
 
 
-def test_side_walls_hold_sigma3_during_the_shear(runs, ranks):
-    tab = biaxial.read_shear(runs[ranks])
+@pytest.fixture(params=[1, 2, "lammps"], ids=["np1", "np2", "lammps-np1"])
+def case(request, runs):
+    """The run of one case: LIGGGHTS at 1 or 2 ranks, LAMMPS at 1 rank (the same deck)."""
+    if request.param not in runs:
+        pytest.skip("lammps driver not built")
+    return runs[request.param]
+
+
+def test_side_walls_hold_sigma3_during_the_shear(case):
+    tab = biaxial.read_shear(case)
     err = biaxial.servo_error(tab, SIGMA3)
     mean = np.abs(tab["sigma3[Pa]"] / SIGMA3 - 1).mean()
     print(f"side-wall stress: largest deviation {err:.2e}, mean deviation of their average {mean:.2e} of sigma3")
@@ -53,14 +63,14 @@ def test_side_walls_hold_sigma3_during_the_shear(runs, ranks):
     assert mean < 0.002
 
 
-def test_wall_stresses_equal_the_love_weber_stress(runs, ranks):
+def test_wall_stresses_equal_the_love_weber_stress(case):
     """At rest (force ratio < 1e-4) the Love-Weber sum over the disk and wall contacts
     is the boundary stress; during the shear the two differ by the inertia and the
     damping forces of the moving disks (a few per cent at I ~ 2e-4), in the mean less."""
-    state = biaxial.read_state(runs[ranks])
+    state = biaxial.read_state(case)
     rest = max(abs(state["sxx_LW[Pa]"] / state["sigma_left[Pa]"] - 1),
                abs(state["syy_LW[Pa]"] / state["sigma_top[Pa]"] - 1))
-    tab = biaxial.read_shear(runs[ranks])
+    tab = biaxial.read_shear(case)
     dx = tab["sxx_LW[Pa]"] / tab["sigma3[Pa]"] - 1
     dy = tab["syy_LW[Pa]"] / tab["sigma1[Pa]"] - 1
     print(f"at rest: {rest:.1e}; shear: sxx {dx.mean():+.4f} mean, {np.abs(dx).max():.4f} max; "
@@ -70,12 +80,12 @@ def test_wall_stresses_equal_the_love_weber_stress(runs, ranks):
     assert np.abs(dx).max() < 0.06 and np.abs(dy).max() < 0.06
 
 
-def test_strains_from_the_walls_are_the_samples(runs, ranks):
+def test_strains_from_the_walls_are_the_samples(case):
     """The top plate moves at rate x H0 (eps_a = rate t exactly); the disks' rims stay
     on the walls (overlap > 0: no gap; small: nothing escaped), so the strains from
     the disks' extents equal those from the walls to within the change of the largest
     overlap (stiff plates: 1e-5 m; soft side walls, kn_side: 2e-4 m)."""
-    folder = runs[ranks]
+    folder = case
     tab, state = biaxial.read_shear(folder), biaxial.read_state(folder)
     assert np.abs(tab["eps_a[-]"] - RATE * tab["t[s]"]).max() < 1e-10
     over_w, over_h = tab["W_disks[m]"] - tab["W[m]"], tab["H_disks[m]"] - tab["H[m]"]

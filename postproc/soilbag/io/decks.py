@@ -24,16 +24,28 @@ _IMMEDIATE = re.compile(r"\$\(([^()]*(?:\([^()]*\)[^()]*)*)\)")
 
 
 def deck_variables(*files: Path) -> dict[str, float]:
-    """`variable NAME index VALUE` lines with a numeric VALUE of deck include files."""
-    out = {}
-    for f in files:
+    """`variable NAME index VALUE` lines with a numeric VALUE of deck include files, and of
+    the files they include from the package's decks/lib (`include ${libdir}/NAME.in`, read
+    where the line stands; an index variable's first definition holds, as in the engine)."""
+    out: dict[str, float] = {}
+
+    def read(f: Path, seen: tuple) -> None:
         for line in Path(f).read_text().splitlines():
+            inc = re.match(r"\s*include\s+\$\{libdir\}/([\w./-]+)\s*$", line)
+            if inc and "$" not in inc.group(1):
+                target = DECKS / "lib" / inc.group(1)
+                if target.exists() and target not in seen:
+                    read(target, seen + (target,))
+                continue
             m = re.match(r"\s*variable\s+(\w+)\s+index\s+(\S+)", line)
-            if m:
+            if m and m.group(1) not in out:
                 try:
                     out[m.group(1)] = float(m.group(2))
                 except ValueError:
                     pass
+
+    for f in files:
+        read(Path(f), (Path(f),))
     return out
 
 
