@@ -58,3 +58,18 @@ def test_table_without_header_is_an_error(tmp_path):
     p.write_text("1 2 3\n")
     with pytest.raises(ValueError, match="header"):
         read_table(p)
+
+
+def test_state_table_keeps_the_first_row_of_a_step_that_lammps_printed_twice(tmp_path):
+    """LAMMPS' fix print prints again at the set-up of a run whose first step is a multiple of
+    its interval (LIGGGHTS 3.8 does not): one_row_per_step keeps the end of the earlier run."""
+    p = tmp_path / "t.txt"
+    p.write_text("# s[-] step[-] x[m]\n0 0 0.5\n1 1000 1.0\n1 1000 9.0\n2 2000 2.0\n")
+    t = read_table(p, one_row_per_step=True)
+    assert list(t["step[-]"]) == [0, 1000, 2000] and list(t["x[m]"]) == [0.5, 1.0, 2.0]
+    # event tables keep every row (several events at one step)
+    assert list(read_table(p)["x[m]"]) == [0.5, 1.0, 9.0, 2.0]
+    # a table with a time column: LAMMPS' set-up row at t = 0 goes too
+    p.write_text("# t[s] step[-] x[m]\n0 7000 0.5\n0.1 8000 1.0\n0.1 8000 9.0\n0.2 9000 2.0\n")
+    t = read_table(p, one_row_per_step=True)
+    assert list(t["step[-]"]) == [8000, 9000] and list(t["x[m]"]) == [1.0, 2.0]

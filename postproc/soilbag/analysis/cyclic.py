@@ -88,7 +88,7 @@ LEGACY_COLUMNS = {"target[N]": "target[N/m]", "F_top[N]": "F_top[N/m]", "F_floor
 
 def read_run_table(path: Path) -> dict[str, np.ndarray]:
     """read_table with the legacy labels of forces and energies per metre renamed."""
-    return {LEGACY_COLUMNS.get(k, k): v for k, v in read_table(path).items()}
+    return {LEGACY_COLUMNS.get(k, k): v for k, v in read_table(path, one_row_per_step=True).items()}
 
 
 def run_record(folder: Path, deck: str = "soilbag_cyclic") -> dict | None:
@@ -484,7 +484,7 @@ def read_strips(folder: str | Path) -> dict[str, np.ndarray] | None:
     path = Path(folder) / STRIP_FILE
     if not path.exists() or path.read_text().strip().count("\n") < 1:
         return None
-    return read_table(path)
+    return read_table(path, one_row_per_step=True)
 
 
 @dataclass

@@ -71,7 +71,7 @@ class FailureRun:
         geo = Geometry.of(scene, rec.get("variables") if rec else None)
         events = [e for e in read_leak_events(folder / "leaks.txt") if e["kind"] == 3]
         settings = {k: st[k] for k in ("T_f", "S_f", "sigma_c", "erate", "sigma3")}
-        return cls(folder, read_table(table), scene, geo, settings, st, events, window)
+        return cls(folder, read_table(table, one_row_per_step=True), scene, geo, settings, st, events, window)
 
     # -- the run's numbers ----------------------------------------------------------
     @property

@@ -146,7 +146,7 @@ def analyse(folder: Path) -> dict:
     if not scene.layout:
         raise SceneError(f"{folder}: the run's scene is not an assembly (python3 -m soilbag assemble)")
     variables = run_variables(folder, rec)
-    d = read_table(folder / "structure.txt")
+    d = read_table(folder / "structure.txt", one_row_per_step=True)
     bags = read_table(folder / "bags.txt")
     settle = d["phase[-]"] == 1
     load = d["phase[-]"] == 2
@@ -157,7 +157,7 @@ def analyse(folder: Path) -> dict:
         if not (source / "structure.txt").exists():
             raise ReaderError(f"{folder}: it loaded the structure settled in {source}, which has no structure.txt "
                               "(moved since?)")
-        ds, rec_s = read_table(source / "structure.txt"), record(source)
+        ds, rec_s = read_table(source / "structure.txt", one_row_per_step=True), record(source)
         settle = ds["phase[-]"] == 1
     if not settle.any():
         raise ReaderError(f"{folder / 'structure.txt'}: no settling rows (phase 1)")
@@ -276,7 +276,7 @@ def figure_structure(folder: Path, res: dict, scene: Scene, out: Path) -> Path |
 
 def figure_bags(folder: Path, res: dict, out: Path) -> Path:
     bags = read_table(folder / "bags.txt")
-    d = read_table(folder / "structure.txt")
+    d = read_table(folder / "structure.txt", one_row_per_step=True)
     dt = (d["t[s]"][-1] / d["step[-]"][-1]) if d["step[-]"][-1] > 0 else 0.0
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True, constrained_layout=True)
     for b in np.unique(bags["chain[-]"]).astype(int):
@@ -305,7 +305,7 @@ def travel_word(load: str) -> str:
 
 
 def figure_load(folder: Path, out: Path, load_kind: str = "footing") -> Path | None:
-    d = read_table(folder / "structure.txt")
+    d = read_table(folder / "structure.txt", one_row_per_step=True)
     load = d["phase[-]"] == 2
     if not load.any():
         return None

@@ -114,7 +114,7 @@ def _energy_cycles(folder: Path, run: an.Run) -> tuple[dict, np.ndarray] | None:
     path = folder / "energy.txt"
     if not path.exists():
         return None
-    e = read_table(path)
+    e = read_table(path, one_row_per_step=True)
     steps = run["step[-]"]
     idx = np.clip(np.searchsorted(steps, e["step[-]"]), 0, len(steps) - 1)
     return e, run.cycle[idx]

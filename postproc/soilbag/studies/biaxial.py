@@ -41,12 +41,12 @@ RHO_SOIL = 2650.0          # kg/m^3, decks/lib/materials_paper.in (rho_soil)
 
 def read_shear(folder: str | os.PathLike) -> dict[str, np.ndarray]:
     """The shear table ``biaxial.txt`` (columns keyed ``name[unit]``)."""
-    return read_table(Path(folder) / "biaxial.txt")
+    return read_table(Path(folder) / "biaxial.txt", one_row_per_step=True)
 
 
 def read_prep(folder: str | os.PathLike) -> dict[str, np.ndarray]:
     """The preparation table ``biaxial_prep.txt`` (growth and consolidation)."""
-    return read_table(Path(folder) / "biaxial_prep.txt")
+    return read_table(Path(folder) / "biaxial_prep.txt", one_row_per_step=True)
 
 
 def read_state(folder: str | os.PathLike) -> dict[str, float]:

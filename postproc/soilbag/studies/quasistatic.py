@@ -87,7 +87,7 @@ KNOBS = ("noise", "eq_ratio", "eq_stages", "rate")
 def holds(folder: Path) -> dict:
     """Equilibrium holds of a run from its cyclic.txt: settled and unsettled counts,
     the time spent holding, the simulated time of the program."""
-    d = read_table(folder / "cyclic.txt")
+    d = read_table(folder / "cyclic.txt", one_row_per_step=True)
     t = d["t[s]"]
     dt_row = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     out = {"t_end": float(t[-1]) if len(t) else math.nan}

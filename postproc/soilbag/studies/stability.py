@@ -203,7 +203,7 @@ def run_case(case: Case, size: str, out: Path, ranks: int = 2, build=None, prep_
         text = prep_text + res.output
         m = REPORT.findall(res.output)
         o.dt_crit, o.set_by, o.dt = float(m[0][0]), m[0][1].split(",")[0], float(m[0][6])
-        tab = read_table(test_dir / "cyclic.txt")
+        tab = read_table(test_dir / "cyclic.txt", one_row_per_step=True)
         y, f = tab["y_top[m]"], tab["F_top[N/m]"]
         # plate work into the sample so far (negative: stored energy of the preparation given back)
         o.work = float(np.abs(np.cumsum(0.5 * (f[1:] + f[:-1]) * -(y[1:] - y[:-1]))).max())
@@ -250,7 +250,7 @@ def threshold(case: Case, size: str, prep_dir: Path, out: Path, ranks: int = 2, 
         res = run_deck(deck, folder, np=ranks, variables=base | {"out": folder, "dt": dt}, build=build, check=False,
                        timeout=3600)
         try:
-            ke = float(np.max(read_table(folder / "threshold.txt")["E_kin[J]"]))
+            ke = float(np.max(read_table(folder / "threshold.txt", one_row_per_step=True)["E_kin[J]"]))
         except (OSError, ValueError):  # stopped before its first output
             ke = math.inf
         return res, ke
