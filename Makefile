@@ -1,7 +1,8 @@
 # The front door.  The README's two commands:
 #   make run    the main job (installs what is missing, builds, runs, reports)
 #   make test   the whole test suite (installs what is missing, builds, runs ctest)
-# Other targets: deps, configure, build, bench, scale, soak, stability, biaxial, study, failure, ensemble, clean, help.
+# Other targets: deps, configure, build, bench, scale, soak, stability, biaxial, study, failure, ensemble, engines,
+#                clean, help.
 # Variables: PYTHON (interpreter with numpy/matplotlib/pytest; found if unset),
 #            RUN_ARGS (options of the main job, e.g. RUN_ARGS="--cycles 1 --no-friction"),
 #            BUILD (build folder, default build), JOBS (parallel jobs), NP (MPI ranks),
@@ -12,6 +13,7 @@
 #            SCALE_ARGS (options of bench/structure_scale/bench.py, e.g. "--parts scale --sizes 2 16"),
 #            FAILURE_ARGS (options of python3 -m soilbag failure, e.g. "--seeds 1 2 --jobs 1"),
 #            ENSEMBLE_ARGS (options of python3 -m soilbag ensemble, e.g. "--seeds 1 2 3 -- --cycles 1"),
+#            ENGINES_ARGS (options of python3 -m soilbag engines, e.g. "--seeds 3 4 5 6"),
 #            STUDY_PART (make study: accuracy, quasistatic or both, default both).
 
 BUILD ?= build
@@ -33,7 +35,7 @@ export PYTHONDONTWRITEBYTECODE := 1
 # Resolved when a recipe runs (after `deps`), so a fresh machine gets Debian's python3.
 py = $(shell PYTHON='$(PYTHON)' scripts/find-python)
 
-.PHONY: all run test deps configure build bench scale soak stability biaxial study failure ensemble clean help
+.PHONY: all run test deps configure build bench scale soak stability biaxial study failure ensemble engines clean help
 
 all: build
 
@@ -102,6 +104,12 @@ failure: build
 # on 2 cores; ENSEMBLE_ARGS="--seeds 1 2 3 -- --cycles 1" for a shorter one)
 ensemble: build
 	@"$(py)" -m soilbag ensemble --build $(BUILD) --out runs/ensemble --publish $(ENSEMBLE_ARGS)
+
+# The reduced paper test in LIGGGHTS, in LAMMPS and in a LIGGGHTS twin over 20 generated
+# samples (issue 16): paired differences with 95 % intervals; runs/engines/results.md and
+# engines.png (resumable; about 11 minutes on 2 cores; needs build/lmp-soilbag)
+engines: build
+	@"$(py)" -m soilbag engines --build $(BUILD) --out runs/engines $(ENGINES_ARGS)
 
 clean:
 	rm -rf $(BUILD) runs

@@ -12,6 +12,7 @@
     study      error against run time of the cyclic test (``make study``)
     failure    bags compressed to failure against the strength formula (``make failure``)
     ensemble   the cyclic test over independently generated samples, with intervals (``make ensemble``)
+    engines    the reduced paper test in LIGGGHTS and in LAMMPS over samples, paired (``make engines``)
 """
 from __future__ import annotations
 
@@ -34,6 +35,8 @@ COMMANDS = {
     "failure": ("soilbag.studies.failure", "bags compressed to failure against the strength formula (make failure)"),
     "ensemble": ("soilbag.studies.ensemble", "the cyclic test over independently generated samples, with intervals "
                  "(make ensemble)"),
+    "engines": ("soilbag.studies.engines", "the reduced paper test in LIGGGHTS and in LAMMPS over generated samples, "
+                "paired, with an in-engine twin as the control (make engines)"),
 }
 
 

@@ -7,9 +7,10 @@ import sys
 from pathlib import Path
 
 from soilbag.io.runner import ROOT, run_deck
+from soilbag.studies.engines import REDUCED_PREP, generator_args
 
-GEN = ["--B", "0.2", "--H", "0.06", "--count", "100", "--seed", "3"]
-PREP = {"stages_rigid": 3, "stages": 3, "stage_steps": 2000, "tol": 1e-4, "relax_max": 150}
+GEN = generator_args(3)          # the reduced bag of seed 3 (the engines study runs it over seeds)
+PREP = dict(REDUCED_PREP)
 
 
 def prepare(folder: Path, ranks: int, engine: str = "liggghts") -> None:

@@ -26,10 +26,10 @@ from soilbag.io.runner import ROOT, engine_available, run_deck
 from soilbag.presentation import figures
 from soilbag.presentation.post import engine_name
 from soilbag.presentation.report import write_report
+from soilbag.studies.engines import REDUCED_TEST
 from reduced_bag import prepare
 
-TEST = {"preload": 400, "fmin": 400, "fmax": 6000, "cycles": 1, "rate": 6e4, "hold_peak": 0.05, "every": 1000,
-        "r_dom": 0.012, "x_side": 0.05}
+TEST = dict(REDUCED_TEST)      # the reduced paper test (python3 -m soilbag engines runs it over samples)
 
 
 # LAMMPS at 1 rank: its rank independence is the closed-form tests' (1 and 2 ranks); a run at 2
@@ -89,7 +89,7 @@ def test_cyclic_run_equilibrium_and_chain_identity(paper_run):
 def test_eq4_and_tension_outputs_match_a_hand_evaluation(paper_run):
     folder, _, _ = paper_run
     run = an.Run.load(folder)
-    d = read_table(folder / "cyclic.txt")
+    d = read_table(folder / "cyclic.txt", one_row_per_step=True)
     sxx, syy = an.eq4_stress(run)
     i = int(np.argmax(d["sigma_plate[Pa]"]))
     assert syy[i] == pytest.approx(d["sigma_plate[Pa]"][i] + 2 * d["T_mean[N/m]"][i] / d["width[m]"][i])
