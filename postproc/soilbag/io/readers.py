@@ -154,7 +154,7 @@ def read_table(source: PathOrText, one_row_per_step: bool = False) -> dict[str, 
     a multiple of its interval, so at a boundary between two runs it writes the step
     twice (the end of one run, then the start of the next after the commands between
     them); LIGGGHTS 3.8 writes the first only (docs/lammps.md).  A table with a time column
-    ``t[s]`` also loses a first row at t = 0: LAMMPS' set-up row at the start, before any
+    ``t[s]`` also loses a first row at t = 0 when the time then runs on: LAMMPS' set-up row at the start, before any
     step (some fixes' outputs are not computed yet there), which LIGGGHTS does not print.
     """
     names: list[str] | None = None
@@ -182,7 +182,7 @@ def read_table(source: PathOrText, one_row_per_step: bool = False) -> dict[str, 
         keep = np.r_[True, data[1:, step] != data[:-1, step]]
         data = data[keep]
     t = next((j for j, n in enumerate(names) if n == "t[s]"), None)
-    if one_row_per_step and t is not None and len(data) > 1 and data[0, t] == 0.0:
+    if one_row_per_step and t is not None and len(data) > 1 and data[0, t] == 0.0 < data[1, t]:
         data = data[1:]     # LAMMPS' set-up row at the table's start (t = 0): LIGGGHTS prints none
     return {name: data[:, j] for j, name in enumerate(names)}
 
