@@ -32,12 +32,10 @@ from reduced_bag import prepare
 TEST = dict(REDUCED_TEST)      # the reduced paper test (python3 -m soilbag engines runs it over samples)
 
 
-# LAMMPS at 1 rank: its rank independence is the closed-form tests' (1 and 2 ranks); a run at 2
-# ranks is one more draw of the same chaotic system (docs/lammps.md: at 2 ranks the mean
-# floor/top imbalance of the hold's last 5 outputs came out 3.7 %, beyond the 3 % below, while the
-# imbalance rings by +-10 % through the hold in both engines).
-@pytest.fixture(scope="module", params=[("liggghts", 1), ("liggghts", 2), ("lammps", 1)],
-                ids=["liggghts-np1", "liggghts-np2", "lammps-np1"])
+# Each engine at 1 and 2 ranks (a run at 2 ranks is one more draw of the same chaotic system:
+# the checks are the physics every draw must meet).
+@pytest.fixture(scope="module", params=[("liggghts", 1), ("liggghts", 2), ("lammps", 1), ("lammps", 2)],
+                ids=["liggghts-np1", "liggghts-np2", "lammps-np1", "lammps-np2"])
 def paper_run(request, tmp_path_factory):
     engine, ranks = request.param
     if not engine_available(engine):
