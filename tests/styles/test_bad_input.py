@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from conftest import run
+from soilbag.io.runner import engine_available
 from wall_servo_helpers import failures_of
 
 MAGIC = 1936681324.0                   # src_fix/core/restart_record.h: kRecordMagic
@@ -49,14 +50,14 @@ def case(name, deck, expect, ranks=(1,), warning=False, files=None, **variables)
                 files or {})
 
 
-def outcome(c: Case, np_: int, folder: Path) -> str | None:
+def outcome(c: Case, np_: int, folder: Path, engine: str = "liggghts") -> str | None:
     """None if the case behaves, else one line saying how it did not."""
     folder.mkdir(parents=True, exist_ok=True)
     for name, data in c.files.items():
         (folder / name).write_bytes(data)
-    label = f"{c.name} [{np_} rank(s)]"
+    label = f"{c.name} [{np_} rank(s)]" + ("" if engine == "liggghts" else f" [{engine}]")
     try:
-        res = run(c.deck, folder, np=np_, check=False, timeout=60, **c.variables)
+        res = run(c.deck, folder, np=np_, check=False, timeout=60, engine=engine, **c.variables)
     except subprocess.TimeoutExpired:
         return f"{label}: hung (no exit within 60 s)"
     text = res.output
@@ -75,11 +76,12 @@ def outcome(c: Case, np_: int, folder: Path) -> str | None:
     return None if all(e in errors[0] for e in c.expect) else f"{label}: expected {c.expect!r}, got {errors[0]!r}"
 
 
-def check_all(cases, tmp_path: Path):
+def check_all(cases, tmp_path: Path, engine: str = "liggghts"):
     runs = [(c, n) for c in cases for n in c.ranks]
     names = [c.name for c in cases]
     assert len(names) == len(set(names)), "case names must be unique"
-    bad = failures_of([(c, n, tmp_path / f"{k}_np{n}") for k, (c, n) in enumerate(runs)], outcome)
+    bad = failures_of([(c, n, tmp_path / f"{k}_np{n}") for k, (c, n) in enumerate(runs)],
+                      lambda c, n, folder: outcome(c, n, folder, engine))
     print(f"{len(cases)} cases, {len(runs)} runs, {len(runs) - len(bad)} as expected")
     assert not bad, "\n".join(bad)
 
@@ -351,6 +353,35 @@ def test_every_bad_input_stops_with_its_message(tmp_path, restart_file):
     for name, cases in tables.items():
         print(f"{name}: {len(cases)} cases, {sum(len(c.ranks) for c in cases)} runs")
     check_all([c for cases in tables.values() for c in cases], tmp_path)
+
+
+# The tables whose decks run in both engines (the style decks and bad_input_scene.in), through
+# LAMMPS: the styles parse and check in shared code, and the same message must come out of
+# LAMMPS' error path, at 1 and 2 ranks where the case says.  Left out: the cases of LIGGGHTS-only
+# styles and keywords (fix energy/balance, bag/chain 'segments') and of LIGGGHTS' words.
+LAMMPS_TABLES = ("non-finite numbers", "integer wrap", "variables", "guard")
+LAMMPS_DECK_DEFAULTS = {B: {"comm": "comm_modify cutoff 0.02 vel yes"}}
+LIGGGHTS_ONLY_WORDS = ("energy/balance", "segments", "property/global", "communicate")
+
+
+def lammps_cases():
+    out = []
+    for table in LAMMPS_TABLES:
+        for c in TABLES[table]:
+            text = " ".join(str(v) for v in c.variables.values())
+            if any(w in text for w in LIGGGHTS_ONLY_WORDS):
+                continue
+            out.append(Case(c.name, c.deck, {**LAMMPS_DECK_DEFAULTS.get(c.deck, {}), **c.variables}, c.expect,
+                            c.ranks, c.warning, c.files))
+    return out
+
+
+def test_every_bad_input_of_the_shared_decks_stops_with_its_message_in_lammps(tmp_path):
+    if not engine_available("lammps"):
+        pytest.skip("lammps driver not built")
+    cases = lammps_cases()
+    assert len(cases) > 60
+    check_all(cases, tmp_path, engine="lammps")
 
 
 def test_renumbering_that_keeps_the_ring_ids_runs_on(tmp_path):

@@ -489,15 +489,14 @@ def test_argument_errors(tmp_path, ranks, args, message):
 
 
 def test_error_without_granular_pair(tmp_path, ranks):
-    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, pair="pair_style none",
-              coeff="variable nothing equal 0")
+    res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, law="own")
     assert ("Fix stress/region s: 'pair yes' needs pair_style gran, found 'none'; use 'pair no' to count only "
             "walls and bonds") in error_message(res)
 
 
 def test_error_without_radius(tmp_path, ranks):
     res = run("stress_errors.in", tmp_path, np=ranks, check=False, timeout=60, astyle="atomic",
-              props="mass 1 1.0", pair="pair_style none", coeff="variable nothing equal 0")
+              props="mass 1 1.0", law="own")
     assert "Fix stress/region s: needs per-atom radius (atom_style granular or sphere)" in error_message(res)
 
 
