@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from conftest import run
-from soilbag.io.readers import read_table
+from soilbag.io.readers import read_dump, read_table
 from soilbag.io.runner import engine_available
 
 R, DELTA, KT, DT = 0.01, 1e-3, 5e5, 1e-6
@@ -34,17 +34,12 @@ def both_engines():
         pytest.skip("needs both drivers (CMake found no LAMMPS: apt-get install lammps liblammps-dev libfmt-dev)")
 
 
-def read_dump(path):
+COLUMNS = ("id", "x", "y", "vx", "vy", "fx", "fy", "omegaz")
+
+
+def read_traj(path):
     """{step: array of rows id x y vx vy fx fy omegaz}, rows sorted by ID."""
-    frames, lines, i = {}, path.read_text().split("\n"), 0
-    while i < len(lines):
-        if lines[i].startswith("ITEM: TIMESTEP"):
-            step, n = int(lines[i + 1]), int(lines[i + 3])
-            frames[step] = np.array([[float(v) for v in ln.split()] for ln in lines[i + 9:i + 9 + n]])
-            i += 9 + n
-        else:
-            i += 1
-    return frames
+    return {f.step: np.column_stack([f[c] for c in COLUMNS]) for f in (fr.sorted_by("id") for fr in read_dump(path))}
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +55,7 @@ def trajectories(bag, tmp_path, **variables):
     for engine in ("liggghts", "lammps"):
         folder = tmp_path / engine
         run("engines_trajectory.in", folder, engine=engine, scenedir=bag, out=folder, **variables)
-        out[engine] = read_dump(folder / "traj.dump")
+        out[engine] = read_traj(folder / "traj.dump")
     return out["liggghts"], out["lammps"]
 
 

@@ -150,12 +150,13 @@ def read_table(source: PathOrText, one_row_per_step: bool = False) -> dict[str, 
 
     ``one_row_per_step`` (the decks' state tables, one row per output step; not the event and
     per-bag tables, which hold several rows of a step): keep one row per value of the step
-    column (``step[-]`` or ``step``), the first.  LAMMPS' fix print also prints at the set-up of every run whose first step is
-    a multiple of its interval, so at a boundary between two runs it writes the step
-    twice (the end of one run, then the start of the next after the commands between
-    them); LIGGGHTS 3.8 writes the first only (docs/lammps.md).  A table with a time column
-    ``t[s]`` also loses a first row at t = 0 when the time then runs on: LAMMPS' set-up row at the start, before any
-    step (some fixes' outputs are not computed yet there), which LIGGGHTS does not print.
+    column (``step[-]`` or ``step``), the first.  LAMMPS' fix print also prints at the
+    set-up of every run whose first step is a multiple of its interval, so at a boundary
+    between two runs it writes the step twice (the end of one run, then the start of the
+    next after the commands between them); LIGGGHTS 3.8 writes the first only
+    (docs/lammps.md).  A table with a time column ``t[s]`` also loses a first row at t = 0
+    when the time then runs on: LAMMPS' set-up row at the start, before any step (some
+    fixes' outputs are not computed yet there), which LIGGGHTS does not print.
     """
     names: list[str] | None = None
     rows: list[list[float]] = []
@@ -177,13 +178,13 @@ def read_table(source: PathOrText, one_row_per_step: bool = False) -> dict[str, 
     if names is None:
         raise ReaderError(f"{name}: no '# name ...' header line, expected {TABLE}")
     data = np.array(rows, dtype=float).reshape(-1, len(names))
-    step = next((j for j, n in enumerate(names) if n in ("step[-]", "step")), None)
-    if one_row_per_step and step is not None and len(data) > 1:
-        keep = np.r_[True, data[1:, step] != data[:-1, step]]
-        data = data[keep]
-    t = next((j for j, n in enumerate(names) if n == "t[s]"), None)
-    if one_row_per_step and t is not None and len(data) > 1 and data[0, t] == 0.0 < data[1, t]:
-        data = data[1:]     # LAMMPS' set-up row at the table's start (t = 0): LIGGGHTS prints none
+    if one_row_per_step:
+        step = next((j for j, n in enumerate(names) if n in ("step[-]", "step")), None)
+        if step is not None and len(data) > 1:
+            data = data[np.r_[True, data[1:, step] != data[:-1, step]]]
+        t = next((j for j, n in enumerate(names) if n == "t[s]"), None)
+        if t is not None and len(data) > 1 and data[0, t] == 0.0 < data[1, t]:
+            data = data[1:]     # LAMMPS' set-up row at the table's start (t = 0): LIGGGHTS prints none
     return {name: data[:, j] for j, name in enumerate(names)}
 
 

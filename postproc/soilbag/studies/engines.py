@@ -70,25 +70,29 @@ def generator_args(seed: int) -> list[str]:
 def run_metrics(folder: Path) -> dict:
     """The outputs of one finished reduced test (its folder)."""
     from ..analysis import cyclic as an
+    from ..analysis.metrics import HOLD_PEAK
     run = an.Run.load(folder)
     (m,) = an.cycles(run)
     tc = an.tension_at_peaks(run)[0]
     d = run.data
-    hold = np.nonzero(run.phase == 3)[0][-5:]
+    hold = np.nonzero(run.phase == HOLD_PEAK)[0][-5:]
     imb = float(d["F_floor[N/m]"][hold].mean() / d["F_top[N/m]"][hold].mean() - 1) if len(hold) else float("nan")
     outside = float(run.leaks.outside_end) if run.leaks.recorded else float("nan")
     return {"strain_start": m.strain_start, "strain_peak": m.strain_peak, "strain_residual": m.strain_residual,
             "T_peak": tc.T_dem, "imbalance_hold": imb, "outside_end": outside}
 
 
-def finished(folder: Path) -> bool:
+def finished(folder: Path, np_: int, engine: str) -> bool:
+    """The folder holds a finished test run by `engine` at `np_` ranks (a run of other
+    options is not kept: the study would report it under these)."""
     rec = folder / "run_soilbag_cyclic.json"
     if not (rec.exists() and (folder / "cyclic.txt").exists()):
         return False
     try:
-        return json.loads(rec.read_text()).get("returncode") == 0
+        r = json.loads(rec.read_text())
     except json.JSONDecodeError:
         return False
+    return r.get("returncode") == 0 and r.get("np") == np_ and r.get("engine") == engine
 
 
 def paired(per_seed: dict, a: str, b: str, key: str) -> dict:
@@ -155,13 +159,14 @@ def figure(out: Path, per_seed: dict, rows: list[dict]) -> Path:
     for ax, (key, label) in zip(axes, keys):
         seeds = sorted(s for s in per_seed if "liggghts" in per_seed[s])
         x = np.array([per_seed[s]["liggghts"][key] for s in seeds])
+        row = next(r for r in rows if r["output"] == key)
+        values = [x]
         for v, mark, name in (("lammps", "o", "LAMMPS"), ("twin", "x", "twin: LIGGGHTS again, other ranks")):
             y = np.array([per_seed[s].get(v, {}).get(key, np.nan) for s in seeds])
-            row = next(r for r in rows if r["output"] == key)
+            values.append(y)
             pr = row[f"{v}-liggghts"]
             ax.plot(x, y, mark, ms=6, label=f"{name}: paired diff. {pr['mean']:+.3g} ± {np.nan_to_num(pr['ci95']):.2g}")
-        lo = np.nanmin(np.concatenate([x, [np.nanmin([per_seed[s].get(v, {}).get(key, np.nan) for s in seeds for v in ("lammps", "twin")])]]))
-        hi = np.nanmax(np.concatenate([x, [np.nanmax([per_seed[s].get(v, {}).get(key, np.nan) for s in seeds for v in ("lammps", "twin")])]]))
+        lo, hi = np.nanmin(np.concatenate(values)), np.nanmax(np.concatenate(values))
         pad = 0.05 * (hi - lo)
         ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], "k-", lw=0.8, label="1:1")
         ax.set_xlabel(f"LIGGGHTS: {label}")
@@ -209,7 +214,7 @@ def run_study(out: Path, a, argv: list[str]) -> int:
 
     def one(seed: int, v: str) -> None:
         folder = out / f"seed_{seed}" / v
-        if finished(folder):
+        if finished(folder, ranks[v], engine[v]):
             rec = json.loads((folder / "run_soilbag_cyclic.json").read_text())
             walls[(seed, v)] = rec.get("wall_s", 0.0) + _prep_wall(folder)
             return
