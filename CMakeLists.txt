@@ -66,10 +66,7 @@ file(GLOB SOILBAG_STYLE_HEADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src_fix/li
 # fix energy/balance books each contact's tangential spring from the pair's
 # contact history, which LAMMPS keeps in fix neigh/history (fix_neigh_history.h
 # is not installed).
-# fix bag/chain/segments (keyword 'segments' of fix bag/chain) uses LIGGGHTS' hooks
-# Fix::pre_delete() and Fix::extend_cut_ghost(), which LAMMPS 29 Sep 2021 does not
-# have: not ported yet, so the LAMMPS build refuses the keyword (docs/lammps.md).
-set(SOILBAG_LIGGGHTS_ONLY fix_energy_balance fix_bag_chain_segments)
+set(SOILBAG_LIGGGHTS_ONLY fix_energy_balance)
 
 # soilbag_styles_<engine>.h: every header with a FixStyle/ComputeStyle/CommandStyle line, the
 # way the engines' Make.sh builds style_fix.h.  Included twice by the driver:

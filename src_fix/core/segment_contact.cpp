@@ -85,6 +85,89 @@ inline Term touching_contact(const GranularLaw &law, const Disk2D &i, const Disk
   return t;
 }
 
+// The same contact in the arithmetic of LAMMPS 29 Sep 2021's pair_style granular
+// (hooke, damping mass_velocity, tangential linear_history; PairGranular::compute
+// in 2D: every z component is an exact zero, so the 3D sums are the 2D ones).
+inline Term touching_contact_lammps(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dx, double dy,
+                                    double r, double dt, bool update_history, double *shear) {
+  Term t;
+  const double radsum = i.r + j.r;
+  const double rinv = 1.0 / r;
+  const double nx = dx * rinv, ny = dy * rinv;
+  const double vr1 = i.vx - j.vx, vr2 = i.vy - j.vy;
+  const double vnnr = vr1 * nx + vr2 * ny;
+  const bool damped = law.gamman > 0.0 || law.gammat > 0.0;
+  const double meff = damped ? i.m * j.m / (i.m + j.m) : 0.0;
+  const double delta = radsum - r;
+  const double fne = law.kn * delta;
+  const double damp_normal_prefactor = damped ? law.gamman * meff : 0.0;
+  const double fntot = fne + -damp_normal_prefactor * vnnr;
+  t.delta = delta, t.enx = nx, t.eny = ny, t.cri = i.r - 0.5 * delta, t.fn = fntot, t.sliding = false;
+  if (!(law.kt > 0.0) && !(law.gammat > 0.0)) {  // no tangential force (the paper's bag contacts)
+    if (shear) shear[0] = shear[1] = 0.0;
+    t.fx = nx * fntot;
+    t.fy = ny * fntot;
+    t.ti = t.tj = 0.0;
+    t.energy = 0.5 * law.kn * delta * delta;
+    return t;
+  }
+  double zero[2] = {0.0, 0.0};
+  double *h = shear ? shear : zero;
+  const double vt1 = vr1 - nx * vnnr, vt2 = vr2 - ny * vnnr;
+  const double wr3 = i.r * i.w + j.r * j.w;
+  const double vtr1 = vt1 + ny * wr3;  // vt - (n x wr), n_z = 0
+  const double vtr2 = vt2 - nx * wr3;
+  const double fscrit = law.mu * std::fabs(fntot);
+  const double kt = law.kt;
+  const double damp_tangential = law.x_gammat * damp_normal_prefactor;
+  if (update_history) {
+    const double rsht = h[0] * nx + h[1] * ny;
+    if (std::fabs(rsht) * kt > 1e-10 * fscrit) {  // turn the spring onto the tangent plane, keep its length
+      const double shrmag = std::sqrt(h[0] * h[0] + h[1] * h[1]);
+      h[0] -= rsht * nx;
+      h[1] -= rsht * ny;
+      const double prjmag = std::sqrt(h[0] * h[0] + h[1] * h[1]);
+      const double scalefac = prjmag > 0 ? shrmag / prjmag : 0;
+      h[0] *= scalefac;
+      h[1] *= scalefac;
+    }
+    h[0] += vtr1 * dt;
+    h[1] += vtr2 * dt;
+  }
+  double fs1 = -damp_tangential * vtr1, fs2 = -damp_tangential * vtr2;
+  fs1 -= kt * h[0];
+  fs2 -= kt * h[1];
+  const double fs = std::sqrt(fs1 * fs1 + fs2 * fs2);
+  if (fs > fscrit) {
+    const double shrmag = std::sqrt(h[0] * h[0] + h[1] * h[1]);
+    if (shrmag != 0.0) {
+      if (update_history) {
+        h[0] = -1.0 / kt * (fscrit * fs1 / fs + damp_tangential * vtr1);
+        h[1] = -1.0 / kt * (fscrit * fs2 / fs + damp_tangential * vtr2);
+      }
+      fs1 *= fscrit / fs;
+      fs2 *= fscrit / fs;
+    } else {
+      fs1 = fs2 = 0.0;
+    }
+    t.sliding = true;
+  }
+  const double tor3 = nx * fs2 - ny * fs1;
+  t.fx = nx * fntot + fs1;
+  t.fy = ny * fntot + fs2;
+  t.ti = -(t.cri * tor3);
+  t.tj = -((j.r - 0.5 * delta) * tor3);
+  t.energy = 0.5 * law.kn * delta * delta + 0.5 * kt * (h[0] * h[0] + h[1] * h[1]);
+  return t;
+}
+
+inline Term contact_term(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dx, double dy, double r,
+                         double dt, bool update_history, double *shear) {
+  return law.arithmetic == Arithmetic::kLammps
+             ? touching_contact_lammps(law, i, j, dx, dy, r, dt, update_history, shear)
+             : touching_contact(law, i, j, dx, dy, r, dt, update_history, shear);
+}
+
 // The pair style's contact of i and j, if they touch (the node terms).
 inline bool node_contact(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dt, bool update_history,
                          double *shear, Term &t) {
@@ -95,7 +178,7 @@ inline bool node_contact(const GranularLaw &law, const Disk2D &i, const Disk2D &
     if (shear) shear[0] = shear[1] = 0.0;
     return false;
   }
-  t = touching_contact(law, i, j, dx, dy, std::sqrt(rsq), dt, update_history, shear);
+  t = contact_term(law, i, j, dx, dy, std::sqrt(rsq), dt, update_history, shear);
   return true;
 }
 
@@ -190,7 +273,7 @@ bool segment_contact_2d(const GranularLaw &law, const Disk2D &p, const Disk2D &a
   // the virtual disk at the nearest axis point; at an end it is that bag particle,
   // and the offset and distance are bit for bit those of the pair contact with it
   if (at.end >= 0) {
-    cap = touching_contact(law, p, at.end == 0 ? a : b, at.ex, at.ey, at.dist, dt, update_history, hist);
+    cap = contact_term(law, p, at.end == 0 ? a : b, at.ex, at.ey, at.dist, dt, update_history, hist);
   } else {
     Disk2D v;
     v.x = at.cx;
@@ -200,7 +283,7 @@ bool segment_contact_2d(const GranularLaw &law, const Disk2D &p, const Disk2D &a
     v.w = s1 * a.w + s * b.w;
     v.r = at.rc;
     v.m = law.gamman > 0.0 || law.gammat > 0.0 ? 1.0 / (s1 * s1 / a.m + s * s / b.m) : 0.0;
-    cap = touching_contact(law, p, v, at.ex, at.ey, at.dist, dt, update_history, hist);
+    cap = contact_term(law, p, v, at.ex, at.ey, at.dist, dt, update_history, hist);
   }
   Term na, nb;
   out.touch_a = node_contact(law, p, a, dt, update_history, hist ? hist + 2 : nullptr, na);

@@ -5,10 +5,12 @@
 // if the radii differ), so a disk cannot pass between two bag particles however
 // far the bond stretches.
 //
-// Contact law.  The capsule touches a disk P with the linear law of LIGGGHTS
-// 3.8's `pair_style gran model hooke/stiffness tangential history` (its
-// defaults: tangential_damping on, absolute_damping off, limitForce off), the
-// law of the pair contacts:
+// Contact law.  The capsule touches a disk P with the linear law of the pair
+// contacts: LIGGGHTS 3.8's `pair_style gran model hooke/stiffness tangential
+// history` (its defaults: tangential_damping on, absolute_damping off,
+// limitForce off) or LAMMPS' `pair_style granular` with hooke, damping
+// mass_velocity and tangential linear_history, each in its engine's arithmetic
+// (Arithmetic below; the history's update differs in the details listed there):
 //   F_n = k_n delta - gamma_n m_eff v_n  (may be negative, as in the pair style)
 //   xi  = P(xi + v_t dt);  F_t = -k_t xi, capped at mu |F_n| (xi rescaled),
 //         else minus the tangential dashpot gamma_t m_eff v_t
@@ -49,13 +51,30 @@
 namespace soilbag {
 namespace core {
 
-/// LIGGGHTS hooke/stiffness parameters of one type pair (per metre of thickness in 2D).
+/// Whose arithmetic a contact follows: the node terms replicate the pair
+/// style's own contacts, so they follow its engine step by step.
+///   kLiggghts  LIGGGHTS 3.8 pair_style gran model hooke/stiffness tangential
+///              history: slip velocity with the contact radii r - delta/2, the
+///              spring incremented, then projected onto the tangent plane
+///   kLammps    LAMMPS (29 Sep 2021) pair_style granular, hooke + damping
+///              mass_velocity + tangential linear_history: slip velocity with
+///              the radii r, the spring turned onto the tangent plane at its old
+///              magnitude (when its normal part is above 1e-10 of the Coulomb
+///              limit), then incremented; the Coulomb limit on the spring plus
+///              the dashpot, which keeps acting while it slides
+enum class Arithmetic { kLiggghts, kLammps };
+
+/// Linear contact law of one type pair (per metre of thickness in 2D).
 struct GranularLaw {
   double kn = 0.0;      ///< normal stiffness (N/m)
   double kt = 0.0;      ///< tangential stiffness (N/m)
   double mu = 0.0;      ///< Coulomb friction coefficient
   double gamman = 0.0;  ///< normal damping per unit effective mass (1/s): c_n = gamman m_eff
   double gammat = 0.0;  ///< tangential damping per unit effective mass (1/s)
+  Arithmetic arithmetic = Arithmetic::kLiggghts;
+  /// kLammps: the tangential dashpot as LAMMPS holds it, a ratio of the normal
+  /// one (gammat = x_gammat gamman; c_t = x_gammat (gamman m_eff), in that order)
+  double x_gammat = 0.0;
   bool has_history() const { return kt > 0.0; }
 };
 
@@ -77,8 +96,9 @@ struct DiskContact2D {
   bool sliding = false;
 };
 
-/// LIGGGHTS' hooke/stiffness + tangential history for two disks, step by step
-/// as the pair style evaluates it.  `shear` (2 components) is the tangential
+/// The pair style's linear contact of two disks (law.arithmetic: LIGGGHTS'
+/// hooke/stiffness + tangential history or LAMMPS' granular hooke +
+/// linear_history), step by step as the pair style evaluates it.  `shear` (2 components) is the tangential
 /// history; with `update_history` false (a setup) it is used, not advanced.
 /// Not touching: zeroes the history and returns false.
 bool disk_contact_2d(const GranularLaw &law, const Disk2D &i, const Disk2D &j, double dt, bool update_history,

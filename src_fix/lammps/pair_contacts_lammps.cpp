@@ -110,7 +110,7 @@ PairContactLaw read_pair_contact_law(LAMMPS *lmp, const StyleArgs &args, std::ve
   const char *style = lmp->force->pair_style;
   if (!style || std::strcmp(style, "granular") != 0)
     args.fail(std::string("pair style '") + (style ? style : "none") +
-              "' is not supported: the estimate knows pair_style granular (normal model hooke) only");
+              "' is not supported: the package's styles know pair_style granular (normal model hooke) only");
   const int ntypes = lmp->atom->ntypes;
   // the pair style's own restart record (every rank writes its copy)
   char *buf = nullptr;
@@ -165,15 +165,15 @@ PairContactLaw read_pair_contact_law(LAMMPS *lmp, const StyleArgs &args, std::ve
       if (normal != kHooke)
         args.fail("pair granular: the normal model of " + pair_name + " is '" +
                   (normal >= 0 && normal <= kJkr ? kNormalNames[normal] : "unknown") +
-                  "'; the estimate knows the linear spring 'hooke' only");
+                  "'; the package's styles know the linear spring 'hooke' only");
       if (damping != kVelocity && damping != kMassVelocity)
         args.fail("pair granular: the damping model of " + pair_name + " is '" +
                   (damping >= 0 && damping <= kTsuji ? kDampingNames[damping] : "unknown") +
-                  "' (pair granular's default is viscoelastic); the estimate knows the linear dashpots "
+                  "' (pair granular's default is viscoelastic); the package's styles know the linear dashpots "
                   "'damping mass_velocity' (LIGGGHTS hooke/stiffness's gamman) and 'damping velocity' only");
       if (tangential != kTangentialNoHistory && tangential != kTangentialHistory)
         args.fail("pair granular: the tangential model of " + pair_name +
-                  " is a Mindlin model; the estimate knows 'linear_nohistory' and 'linear_history' only");
+                  " is a Mindlin model; the package's styles know 'linear_nohistory' and 'linear_history' only");
       roll = roll || model[3] != 0;
       twist = twist || model[4] != 0;
       PairLawEntry e;
@@ -181,8 +181,11 @@ PairContactLaw read_pair_contact_law(LAMMPS *lmp, const StyleArgs &args, std::ve
       e.gn = c[1];
       e.kt = tangential == kTangentialHistory ? c[4] : 0.0;
       e.gt = c[5] * c[1];  // x_gamma_t: the tangential dashpot as a ratio of the normal one
+      e.x_gt = c[5];
+      e.mu = c[6];
       e.per_mass = damping == kMassVelocity;
-      for (double v : {e.kn, e.gn, e.kt, e.gt})
+      e.limit_damping = model[5] != 0;
+      for (double v : {e.kn, e.gn, e.kt, e.gt, e.mu})
         if (!(std::isfinite(v) && v >= 0.0))
           args.fail("pair granular: the coefficients of " + pair_name + " hold " + number_text(v) +
                     " (must be finite numbers >= 0)");

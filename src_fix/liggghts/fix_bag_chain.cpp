@@ -33,9 +33,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
-#if SOILBAG_ENGINE_LIGGGHTS
 #include "fix_bag_chain_segments.h"
-#endif
 #include "group.h"
 #include "memory.h"
 #include "modify.h"
@@ -200,14 +198,8 @@ FixBagChain::FixBagChain(LAMMPS *lmp, int narg, char **arg)
       else fail(std::string("keyword 'leak_action' needs 'warn' or 'error', got '") + v + "'");
       iarg += 2;
     } else if (!std::strcmp(key, "segments")) {
-#if SOILBAG_ENGINE_LAMMPS
-      fail("keyword 'segments' is not available in the LAMMPS build yet (it needs LIGGGHTS' Fix::pre_delete and "
-           "Fix::extend_cut_ghost hooks; docs/lammps.md): run this deck with liggghts-soilbag");
-      const int n = 0;
-#else
       // the law is parsed and checked by fix bag/chain/segments (created in post_create)
       const int n = FixBagChainSegments::count_args(iarg + 1, narg, arg);
-#endif
       if (n == 0) fail("keyword 'segments' needs 'type T kn value [kt value] [mu value] [gamman value] [gammat value]'");
       segment_args_.assign(arg + iarg + 1, arg + iarg + 1 + n);
       iarg += 1 + n;
@@ -409,15 +401,25 @@ void FixBagChain::create_segments() {
   creating_segments_ = false;
 }
 
-#if SOILBAG_ENGINE_LIGGGHTS
-void FixBagChain::pre_delete(bool) {
+// The companion goes with this fix: LIGGGHTS calls pre_delete() before it
+// deletes a fix (unfix, a redefinition, the end); LAMMPS has no such hook, so
+// the destructor deletes it there.  Modify::delete_fix() may be re-entered from
+// a fix's destructor: the companion is later in the fix list than this fix
+// (created after it), so deleting it moves no entry at or before this fix's.
+void FixBagChain::delete_segments() {
   if (segment_args_.empty()) return;
   const std::string sid = std::string(id) + "_segments";
   if (modify->find_fix(sid.c_str()) >= 0) modify->delete_fix(sid.c_str());
 }
+
+#if SOILBAG_ENGINE_LIGGGHTS
+void FixBagChain::pre_delete(bool) { delete_segments(); }
 #endif
 
 FixBagChain::~FixBagChain() {
+#if SOILBAG_ENGINE_LAMMPS
+  delete_segments();
+#endif
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
   memory->destroy(slots_);

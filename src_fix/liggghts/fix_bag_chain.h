@@ -87,6 +87,7 @@ class FixBagChain : public soilbag::StyleFix, public soilbag::InteractionSource,
  private:
   void check_restart_ids();           // post_create: bond state in the restart under another ID is an error
   void create_segments();             // post_create: the companion fix bag/chain/segments
+  void delete_segments();             // with this fix (LIGGGHTS: pre_delete, LAMMPS: the destructor)
   struct Chain {
     int first_atom, natoms, first_bond, nbonds;
     bool closed;

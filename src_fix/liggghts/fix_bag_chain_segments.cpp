@@ -54,16 +54,19 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_bag_chain.h"
-#include "fix_property_global.h"
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
 #include "neighbor.h"
-#include "pair_gran.h"
+#include "pair_contacts.h"
 #include "restart_record.h"
 #include "restart_check.h"
 #include "style_args.h"
 #include "update.h"
+#if SOILBAG_ENGINE_LIGGGHTS
+#include "fix_property_global.h"
+#include "pair_gran.h"
+#endif
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -74,8 +77,13 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kRestartVersion = 1;
 constexpr double kLengthMargin = 2.0;  // extend_cut_ghost: room for every bond to double in a run
+#if SOILBAG_ENGINE_LAMMPS
+constexpr const char *kGhostCommand = "comm_modify cutoff ";
+#else
+constexpr const char *kGhostCommand = "communicate single cutoff ";
+#endif
 
-std::string fmt(double v) {
+std::string num(double v) {
   std::ostringstream s;
   s.precision(6);
   s << v;
@@ -109,8 +117,8 @@ FixBagChainSegments::FixBagChainSegments(LAMMPS *lmp, int narg, char **arg)
     owner_ = k >= 0 ? dynamic_cast<FixBagChain *>(modify->fix[k]) : nullptr;
   }
   if (!owner_ || !owner_->creating_segments())
-    error->all(FLERR, "Fix bag/chain/segments is created by fix bag/chain's keyword 'segments'; do not define it "
-                      "directly");
+    soilbag::error_all(lmp, FLERR, "Fix bag/chain/segments is created by fix bag/chain's keyword 'segments'; do not "
+                                   "define it directly");
   parse_law(4, narg, arg);
   nchains_ = owner_->chain_count();
 
@@ -125,7 +133,7 @@ FixBagChainSegments::FixBagChainSegments(LAMMPS *lmp, int narg, char **arg)
     grow_arrays(atom->nmax);
     atom->add_callback(0);
     atom->add_callback(1);
-    comm->maxexchange_fix = std::max(comm->maxexchange_fix, kPerAtom + 1);
+    soilbag::reserve_exchange(this, lmp, kPerAtom + 1);
   }
 }
 
@@ -229,14 +237,24 @@ void FixBagChainSegments::init() {
   MPI_Allreduce(&rloc, &rp, 1, MPI_DOUBLE, MPI_MAX, world);
   const double l = kLengthMargin * lmax;
   cut_extend_ = history_ ? rp + rb + l : std::hypot(rp + rb, l);
+#if SOILBAG_ENGINE_LAMMPS
+  // LAMMPS has no extend_cut_ghost(): its Comm::setup(), after init, takes the
+  // larger of the neighbour cutoff and the user's (comm_modify cutoff), so the
+  // user's is raised to what the contacts need (never lowered)
+  if (comm->cutghostuser < cut_extend_) comm->cutghostuser = cut_extend_;
+#endif
   valid_ = false;
 }
 
+#if SOILBAG_ENGINE_LIGGGHTS
 double FixBagChainSegments::extend_cut_ghost() { return cut_extend_; }
+#endif
 
 // The rule at the nodes subtracts the pair style's contacts of the bag
 // particles, so the segment law must be the pair contacts' law.
 void FixBagChainSegments::check_pair_law() {
+  const int nt = atom->ntypes;
+#if SOILBAG_ENGINE_LIGGGHTS
   PairGran *pg = force->pair ? dynamic_cast<PairGran *>(force->pair) : nullptr;
   const std::string need = "needs pair_style gran model hooke/stiffness tangential history (the rule at the nodes "
                            "accounts for the pair contacts of the bag particles)";
@@ -244,9 +262,19 @@ void FixBagChainSegments::check_pair_law() {
     fail(need + (force->pair ? std::string(", got pair_style ") + force->pair_style : std::string(", no pair style")));
   if (!pg->contact_match("cohesion", "off") || !pg->contact_match("rolling_friction", "off"))
     fail("supports no cohesion and no rolling friction model in the pair style");
-  const int nt = atom->ntypes;
   if (modify->find_fix_property("gamman_abs", "property/global", "peratomtypepair", nt, nt, style, false))
     fail("does not support absolute_damping of the pair style");
+#else
+  const std::string need = "needs pair_style granular with, per type pair, hooke, tangential linear_history and "
+                           "damping mass_velocity (the rule at the nodes accounts for the pair contacts of the bag "
+                           "particles)";
+  if (!force->pair || std::strcmp(force->pair_style, "granular") != 0)
+    fail(need + (force->pair ? std::string(", got pair_style ") + force->pair_style : std::string(", no pair style")));
+  std::vector<std::string> ignored;
+  const soilbag::PairContactLaw pair_law =
+      soilbag::read_pair_contact_law(lmp, soilbag::StyleArgs(lmp, "Fix", "bag/chain", owner_id_.c_str()), ignored);
+  if (!ignored.empty()) fail("supports no rolling and no twisting model in the pair style");
+#endif
 
   // types of this fix's chain atoms
   std::vector<int> mine(nt + 1, 0), all(nt + 1, 0);
@@ -257,25 +285,67 @@ void FixBagChainSegments::check_pair_law() {
     }
   MPI_Allreduce(mine.data(), all.data(), nt + 1, MPI_INT, MPI_MAX, world);
 
+#if SOILBAG_ENGINE_LIGGGHTS
   const char *names[5] = {"kn", "kt", "coefficientFriction", "gamman", "gammat"};
-  for (int k = 0; k < 5; ++k) {
-    auto *p = dynamic_cast<FixPropertyGlobal *>(
+  FixPropertyGlobal *tables[5];
+  for (int k = 0; k < 5; ++k)
+    tables[k] = dynamic_cast<FixPropertyGlobal *>(
         modify->find_fix_property(names[k], "property/global", "peratomtypepair", nt, nt, style, false));
-    for (int c = 1; c <= nt; ++c) {
-      if (!all[c]) continue;
-      for (int t = 1; t <= nt; ++t) {
-        if (!touches_[t]) continue;
-        const double pair = p ? p->compute_array(c - 1, t - 1) / (k < 2 ? force->nktv2p : 1.0) : 0.0;
-        const core::GranularLaw &law = law_[t];
+  auto pair_value = [&](int k, int c, int t) {
+    return tables[k] ? tables[k]->compute_array(c - 1, t - 1) / (k < 2 ? force->nktv2p : 1.0) : 0.0;
+  };
+  auto where = [&](int k, int, int) { return std::string("fix property/global ") + names[k]; };
+#else
+  auto pair_value = [&](int k, int c, int t) {
+    const soilbag::PairLawEntry &e = pair_law.of(c, t);
+    return k == 0 ? e.kn : k == 1 ? e.kt : k == 2 ? e.mu : k == 3 ? e.gn : e.gt;
+  };
+  auto where = [&](int k, int c, int t) {
+    static const char *const coeff[5] = {"hooke kn", "linear_history kt", "linear_history mu", "hooke damping",
+                                         "x_gammat times the hooke damping"};
+    return "pair_coeff " + std::to_string(std::min(c, t)) + " " + std::to_string(std::max(c, t)) + ": " + coeff[k];
+  };
+#endif
+#if SOILBAG_ENGINE_LAMMPS
+  bool first = true;  // the first chain type's pair law is the segments' (the others equal it to 1e-12)
+#endif
+  for (int c = 1; c <= nt; ++c) {
+    if (!all[c]) continue;
+    for (int t = 1; t <= nt; ++t) {
+      if (!touches_[t]) continue;
+      core::GranularLaw &law = law_[t];
+      for (int k = 0; k < 5; ++k) {
+        const double pair = pair_value(k, c, t);
         const double mine_v = k == 0 ? law.kn : k == 1 ? law.kt : k == 2 ? law.mu : k == 3 ? law.gamman : law.gammat;
         if (std::fabs(mine_v - pair) > 1e-12 * std::max(std::fabs(mine_v), std::fabs(pair)))
-          fail("type " + std::to_string(t) + " has " + kLawKeys[k] + " " + fmt(mine_v) +
-               ", the pair contacts of types " + std::to_string(c) + "-" + std::to_string(t) + " have " + fmt(pair) +
-               " (fix property/global " + names[k] + "): the segments need the pair contacts' law, since the rule "
-               "at the nodes subtracts the pair contacts of the bag particles");
+          fail("type " + std::to_string(t) + " has " + kLawKeys[k] + " " + num(mine_v) +
+               ", the pair contacts of types " + std::to_string(c) + "-" + std::to_string(t) + " have " + num(pair) +
+               " (" + where(k, c, t) + "): the segments need the pair contacts' law, since the rule at the nodes "
+               "subtracts the pair contacts of the bag particles");
       }
+#if SOILBAG_ENGINE_LAMMPS
+      const soilbag::PairLawEntry &e = pair_law.of(c, t);
+      const std::string pair_name = "types " + std::to_string(c) + "-" + std::to_string(t);
+      if ((e.gn > 0.0 || e.gt > 0.0) && !e.per_mass)
+        fail("the pair contacts of " + pair_name + " have 'damping velocity'; the segments need 'damping "
+             "mass_velocity' (the dashpot per effective mass, their gamman)");
+      if (e.limit_damping) fail("the pair contacts of " + pair_name + " have 'limit_damping', which it does not support");
+      if (e.gt > 0.0 && !(e.kt > 0.0))
+        fail("type " + std::to_string(t) + " has a tangential dashpot without a tangential spring (kt 0), which "
+             "LAMMPS' linear_history does not define (the Coulomb limit divides by kt)");
+      if (first) {  // the node terms replicate the pair's contacts: its coefficients, its arithmetic
+        law.kn = e.kn, law.kt = e.kt, law.mu = e.mu, law.gamman = e.gn, law.gammat = e.gt, law.x_gammat = e.x_gt;
+        law.arithmetic = core::Arithmetic::kLammps;
+      }
+#endif
     }
+#if SOILBAG_ENGINE_LAMMPS
+    first = false;
+#endif
   }
+#if SOILBAG_ENGINE_LAMMPS
+  for (int t = 1; t <= nt; ++t) law_[t].arithmetic = core::Arithmetic::kLammps;
+#endif
 }
 
 // Segments, chain membership and weights (every rank holds all).
@@ -429,9 +499,9 @@ void FixBagChainSegments::rebuild() {
   if (worst_all.value > 0.0) {
     const int si = worst_all.index;
     const double need = worst_all.value + cut;
-    fail(segment_name(si) + ": a particle of radius " + fmt(rmax_touch_) + " touching it can be " + fmt(need) +
-         " m from a bond particle, more than the ghost cutoff " + fmt(cut) + " m, so a rank may miss the contact; "
-         "raise the cutoff with 'communicate single cutoff " + fmt(1.05 * need) + " vel yes'");
+    fail(segment_name(si) + ": a particle of radius " + num(rmax_touch_) + " touching it can be " + num(need) +
+         " m from a bond particle, more than the ghost cutoff " + num(cut) + " m, so a rank may miss the contact; "
+         "raise the cutoff with '" + kGhostCommand + num(1.05 * need) + " vel yes'");
   }
   std::sort(work_.begin(), work_.end(), [](const Work &l, const Work &r) {
     return l.seg != r.seg ? l.seg < r.seg : l.tag_p < r.tag_p;
@@ -482,10 +552,10 @@ double *FixBagChainSegments::history(Work &w) {
       int k = 0;
       while (k < kMaxRec && r[k * kRec + 1] != 0.0) ++k;
       if (k == kMaxRec)
-        error->one(FLERR, ("Fix bag/chain " + owner_id_ + ": keyword 'segments': atom ID " +
-                           std::to_string(static_cast<long>(atom->tag[idx[m]])) + " takes part in more than " +
-                           std::to_string(kMaxRec) + " touching particle-segment pairs with tangential history")
-                              .c_str());
+        soilbag::error_one(lmp, FLERR, "Fix bag/chain " + owner_id_ + ": keyword 'segments': atom ID " +
+                                           std::to_string(static_cast<long>(atom->tag[idx[m]])) +
+                                           " takes part in more than " + std::to_string(kMaxRec) +
+                                           " touching particle-segment pairs with tangential history");
       r += k * kRec;
       r[0] = w.tag_p;
       r[1] = w.seg + 1;
@@ -520,7 +590,7 @@ void FixBagChainSegments::compute(bool setup) {
   if (last > 0 && (atom->x[last] != x + 3 * last || atom->v[last] != v + 3 * last ||
                    atom->omega[last] != omega + 3 * last || atom->f[last] != f + 3 * last ||
                    atom->torque[last] != torque + 3 * last))
-    error->one(FLERR, "Fix bag/chain/segments: per-atom arrays are not contiguous (engine layout changed)");
+    soilbag::error_one(lmp, FLERR, "Fix bag/chain/segments: per-atom arrays are not contiguous (engine layout changed)");
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *type = atom->type;
   const double dt = update->dt;

@@ -4,7 +4,8 @@
    of the pair contacts.  Created by fix bag/chain's keyword 'segments' (ID
    <ID>_segments); not meant to be defined directly.  The physics lives in
    src_fix/core/segment_contact.h, the search grid in src_fix/core/segment_grid.h.
-   Drops into a LIGGGHTS src/ tree unchanged (with core/ on the include path). */
+   One source for LIGGGHTS and LAMMPS (src_fix/liggghts/soilbag_engine.h); drops
+   into either engine's src/ tree with core/ on the include path. */
 
 #ifdef FIX_CLASS
 
@@ -21,6 +22,7 @@ FixStyle(bag/chain/segments,FixBagChainSegments)
 #include "fix.h"
 #include "segment_contact.h"
 #include "segment_grid.h"
+#include "soilbag_engine.h"
 #include "soilbag_interactions.h"
 
 namespace LAMMPS_NS {
@@ -39,7 +41,9 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
   void pre_neighbor() override;
   void pre_force(int) override;
   double compute_vector(int) override;
-  double extend_cut_ghost() override;
+#if SOILBAG_ENGINE_LIGGGHTS
+  double extend_cut_ghost() override;  // LAMMPS: init() raises comm->cutghostuser instead
+#endif
   void write_restart(FILE *) override;
   void restart(char *) override;
   void grow_arrays(int) override;
@@ -105,7 +109,7 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
   std::vector<double> weight_;      // by atom ID: weight of this particle against this fix's segments
   std::vector<char> in_chain_;      // by atom ID: a particle of some fix bag/chain's chain
   int nchains_;
-  double cut_extend_;               // for extend_cut_ghost()
+  double cut_extend_;               // the ghost cutoff the contacts need (extend_cut_ghost(), or LAMMPS' cutghostuser)
   double rmax_touch_;               // largest radius of the touching particles (all ranks)
   bool valid_;                      // work_ matches the atoms' current local indices
 

@@ -57,11 +57,14 @@ class PairContactPass {
 };
 
 /// The linear contact law of one type pair: springs kn, kt (kt 0 when the
-/// tangential model has no spring) and dashpots gn, gt.  A dashpot's
+/// tangential model has no spring), dashpots gn, gt and friction mu.  A dashpot's
 /// coefficient is g * m_eff of the pair when per_mass, else g.
 struct PairLawEntry {
   double kn = 0.0, kt = 0.0, gn = 0.0, gt = 0.0;
+  double mu = 0.0;             ///< Coulomb friction coefficient
+  double x_gt = 0.0;           ///< LAMMPS: the tangential dashpot's ratio to the normal one as given (gt = x_gt gn)
   bool per_mass = true;
+  bool limit_damping = false;  ///< LAMMPS' limit_damping: no attractive normal force
   double normal_dashpot(double meff) const { return per_mass ? gn * meff : gn; }
   double tangential_dashpot(double meff) const { return per_mass ? gt * meff : gt; }
 };

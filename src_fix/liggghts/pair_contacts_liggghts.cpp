@@ -114,7 +114,7 @@ PairContactLaw read_pair_contact_law(LAMMPS *lmp, const StyleArgs &args, std::ve
   PairGran *pg = dynamic_cast<PairGran *>(lmp->force->pair);
   if (!pg)
     args.fail(std::string("pair style '") + lmp->force->pair_style +
-              "' is not supported: the estimate knows the granular pair styles (pair_style gran) only");
+              "' is not supported: the package's styles know the granular pair styles (pair_style gran) only");
   if (!pg->contact_match("normal", "hooke/stiffness"))
     args.fail("pair_style gran: only 'model hooke/stiffness' is supported (linear springs kn, kt per type pair)");
   const bool tangential_spring = pg->contact_match("tangential", "history");
@@ -152,6 +152,7 @@ PairContactLaw read_pair_contact_law(LAMMPS *lmp, const StyleArgs &args, std::ve
   table("kt", tangential_spring, &PairLawEntry::kt);
   table(gn, false, &PairLawEntry::gn);
   table(gt, false, &PairLawEntry::gt);
+  table("coefficientFriction", false, &PairLawEntry::mu);
   for (PairLawEntry &e : law.table) {
     if (!tangential_spring) e.kt = 0.0;
     e.kn /= lmp->force->nktv2p;

@@ -358,10 +358,10 @@ def test_every_bad_input_stops_with_its_message(tmp_path, restart_file):
 # The tables whose decks run in both engines (the style decks and bad_input_scene.in), through
 # LAMMPS: the styles parse and check in shared code, and the same message must come out of
 # LAMMPS' error path, at 1 and 2 ranks where the case says.  Left out: the cases of LIGGGHTS-only
-# styles and keywords (fix energy/balance, bag/chain 'segments') and of LIGGGHTS' words.
+# style (fix energy/balance) and of LIGGGHTS' words.
 LAMMPS_TABLES = ("non-finite numbers", "integer wrap", "variables", "guard")
 LAMMPS_DECK_DEFAULTS = {B: {"comm": "comm_modify cutoff 0.02 vel yes"}}
-LIGGGHTS_ONLY_WORDS = ("energy/balance", "segments", "property/global", "communicate")
+LIGGGHTS_ONLY_WORDS = ("energy/balance", "property/global", "communicate")
 
 
 def lammps_cases():

@@ -9,9 +9,12 @@ continuation from a restart file, the critical time step of a segment spring,
 and the error messages.
 
 Scenes: the paper's bag particles (d = 5 mm, 440 kg/m^3) as type 1, disks of
-type 2 (2650 kg/m^3), the pair contacts of pair_style gran hooke/stiffness and
-the same law for the segments.  The chains of the 2-rank runs cross x = 0,
-where the processor grid splits the box.
+type 2 (2650 kg/m^3), the pair contacts of the linear law (LIGGGHTS' pair_style
+gran hooke/stiffness, LAMMPS' pair_style granular hooke) and the same law for
+the segments.  The chains of the 2-rank runs cross x = 0, where the processor
+grid splits the box.  Every test runs in both engines (``engine``), with the
+same expected values and tolerances; the error messages differ where the
+engines' pair styles do.
 """
 from __future__ import annotations
 
@@ -20,9 +23,11 @@ import math
 import numpy as np
 import pytest
 
+from bag_chain_helpers import thermo_blocks
 from conftest import error_message, run
+from soilbag.io.runner import LOG_FILES, engine_available
 from soilbag.io.bagdata import write_data
-from soilbag.io.readers import read_dump, read_thermo
+from soilbag.io.readers import read_dump
 
 RB, RHO_B, RHO_S = 0.0025, 440.0, 2650.0
 BOX = ((-0.08, 0.08), (-0.04, 0.04), (-0.0025, 0.0025))       # 2 ranks: split at x = 0
@@ -45,14 +50,22 @@ def frames(folder, name="traj.dump"):
     return out
 
 
+def log_file(folder):
+    """The log of the engine that ran in ``folder``."""
+    logs = [folder / name for name in LOG_FILES.values() if (folder / name).is_file()]
+    assert len(logs) == 1, f"expected one engine log in {folder}, found {logs}"
+    return logs[0]
+
+
 def last_thermo(folder):
-    return read_thermo(folder / "log.liggghts")[0]
+    """The first run's thermo block with LIGGGHTS' column names (bag_chain_helpers.thermo_blocks)."""
+    return thermo_blocks(folder)[0]
 
 
 def assert_split(folder, ranks):
     """At 2 ranks both own atoms (the scene crosses the processors' boundary)."""
     if ranks > 1:
-        lows = [float(l.split()[5]) for l in (folder / "log.liggghts").read_text().splitlines()
+        lows = [float(l.split()[5]) for l in log_file(folder).read_text().splitlines()
                 if l.startswith("Nlocal:")]
         assert lows and min(lows) >= 1, "a rank owns no atom: the scene does not cross the ranks' boundary"
 
@@ -67,7 +80,7 @@ def segment_distance(p, a, b):
 # A disk pressed onto a bond: lever rule, overlap = F / k, stress
 
 @pytest.mark.parametrize("t,ranks", [(0.3, 1), (0.75, 1), (0.01, 1), (0.3, 2), (0.01, 2)])
-def test_disk_pressed_onto_a_bond_lever_rule_and_overlap(tmp_path, ranks, t):
+def test_disk_pressed_onto_a_bond_lever_rule_and_overlap(tmp_path, engine, ranks, t):
     """Bond of 10 mm from (-5, 0) to (5, 0) mm (across the ranks' boundary at 2
     ranks), disk of r = 3 mm pressed down by F = 30 N/m at parameter t, viscous
     damping until it rests.  At t = 0.01 the disk also overlaps bag particle A:
@@ -77,7 +90,7 @@ def test_disk_pressed_onto_a_bond_lever_rule_and_overlap(tmp_path, ranks, t):
     x = np.array([[-0.005, 0.0], [0.005, 0.0], [-0.005 + t * length, RB + rp + 1e-6]])
     write_data(tmp_path / "disk.data", x, [2 * RB, 2 * RB, 2 * rp], [RHO_B, RHO_B, RHO_S], BOX, types=[1, 1, 2],
                ntypes=2)
-    run("bag_chain_segments_disk.in", tmp_path, np=ranks, fy=-force, gamma=500, steps=20000, stress=1)
+    run("bag_chain_segments_disk.in", tmp_path, np=ranks, engine=engine, fy=-force, gamma=500, steps=20000, stress=1)
     assert_split(tmp_path, ranks)
     (_, f), = frames(tmp_path, "final.dump")
     xa, xb, xp = (np.array([f["x"][k], f["y"][k]]) for k in range(3))
@@ -123,14 +136,14 @@ def slide_vars(**kw):
     return v
 
 
-def test_disk_sliding_over_nodes_feels_a_constant_normal_force_and_mu_n(tmp_path, ranks):
+def test_disk_sliding_over_nodes_feels_a_constant_normal_force_and_mu_n(tmp_path, engine, ranks):
     """Normal load N = 10 N/m and a drive of 15 N/m (more than 3 mu N: the disk
     slides while it spins up).  Once the impact of the start has died out (the
     law's normal dashpot), the contact force on the disk is N normal to the
     chain and mu N against the motion at every step, over 4 nodes; every
     contact's forces and torques sum to zero with their moments."""
     n = slide_scene(tmp_path)
-    run("bag_chain_segments_disk.in", tmp_path, np=ranks, **slide_vars())
+    run("bag_chain_segments_disk.in", tmp_path, np=ranks, engine=engine, **slide_vars())
     assert_split(tmp_path, ranks)
     fr = frames(tmp_path)
     xs, normal, fric, lz = [], [], [], []
@@ -157,11 +170,11 @@ def test_disk_sliding_over_nodes_feels_a_constant_normal_force_and_mu_n(tmp_path
     assert np.abs(lz).max() < 1e-12
 
 
-def test_without_segments_the_sliding_disk_falls_into_the_gaps(tmp_path):
+def test_without_segments_the_sliding_disk_falls_into_the_gaps(tmp_path, engine):
     """The same scene with the paper's model: the normal force jumps at the gaps
     (the check above would fail)."""
     n = slide_scene(tmp_path)
-    run("bag_chain_segments_disk.in", tmp_path, np=1, **slide_vars(segments=0))
+    run("bag_chain_segments_disk.in", tmp_path, np=1, engine=engine, **slide_vars(segments=0))
     normal = np.array([f["fy"][n] + SLIDE_N for step, f in frames(tmp_path) if step >= 4000])
     print(f"normal force without segments {normal.min():.1f}..{normal.max():.1f} N/m")
     assert np.abs(normal - SLIDE_N).max() > 10 * SLIDE_N
@@ -210,7 +223,7 @@ def total_energy(folder, n, fy_disk):
     return np.array(out), frames(folder)[-1][1]["x"][n]
 
 
-def test_energy_is_conserved_for_a_disk_riding_a_free_chain(tmp_path, ranks):
+def test_energy_is_conserved_for_a_disk_riding_a_free_chain(tmp_path, engine, ranks):
     """A disk pushed onto a free chain (15 bag particles, bonds and contacts
     without dashpots or friction) by 5 N/m while moving along it at 1 m/s: it
     rides the bending chain over 4 nodes.  Total energy is constant to the
@@ -220,7 +233,7 @@ def test_energy_is_conserved_for_a_disk_riding_a_free_chain(tmp_path, ranks):
         folder = tmp_path / f"dt{dt:g}"
         folder.mkdir(parents=True)
         n = free_chain_scene(folder)
-        run("bag_chain_segments_free.in", folder, np=ranks, fy_disk=-5, dt=dt, steps=int(0.03 / dt),
+        run("bag_chain_segments_free.in", folder, np=ranks, engine=engine, fy_disk=-5, dt=dt, steps=int(0.03 / dt),
             every=int(1e-4 / dt))
         assert_split(folder, ranks)
         e, x_end = total_energy(folder, n, -5.0)
@@ -237,13 +250,14 @@ def test_energy_is_conserved_for_a_disk_riding_a_free_chain(tmp_path, ranks):
 # A gap wider than the disk
 
 @pytest.mark.parametrize("segments,ranks", [(0, 1), (1, 1), (1, 2)])
-def test_disk_passes_a_wide_gap_without_segments_and_is_held_with_them(tmp_path, ranks, segments):
+def test_disk_passes_a_wide_gap_without_segments_and_is_held_with_them(tmp_path, engine, ranks, segments):
     """Two bag particles 12 mm apart (a 7 mm gap), a 5 mm disk pushed into the
     gap by 30 N/m."""
     rp, force = 0.0025, 30.0
     x = np.array([[-0.006, 0.0], [0.006, 0.0], [0.0, 0.006]])
     write_data(tmp_path / "disk.data", x, [2 * RB] * 3, [RHO_B, RHO_B, RHO_S], BOX, types=[1, 1, 2], ntypes=2)
-    run("bag_chain_segments_disk.in", tmp_path, np=ranks, fy=-force, gamma=60, steps=40000, segments=segments)
+    run("bag_chain_segments_disk.in", tmp_path, np=ranks, engine=engine, fy=-force, gamma=60, steps=40000,
+        segments=segments)
     assert_split(tmp_path, ranks)
     (_, f), = frames(tmp_path, "final.dump")
     y = f["y"][2]
@@ -283,7 +297,7 @@ def inside(poly, p):
 
 
 @pytest.mark.parametrize("segments", [0, 1])
-def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, ranks, segments):
+def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, engine, ranks, segments):
     """Ring B pushed onto ring A (on a fixed floor) by 5 N/m in total, local
     damping 0.3.  Without segments B's lowest particle drops through A's gap and
     the rings interlock; with them no particle of either ring enters the other's
@@ -295,7 +309,8 @@ def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, ranks, segme
         pytest.skip("the paper model's failure is shown at 1 rank")
     floor = rings_scene(tmp_path)
     n = RING_N
-    run("bag_chain_segments_free.in", tmp_path, np=ranks, data="rings.data", segments=segments, nchains=2,
+    run("bag_chain_segments_free.in", tmp_path, np=ranks, engine=engine, data="rings.data", segments=segments,
+        nchains=2,
         chains=f"chain ids 1 {n} closed chain ids {n + 1} {2 * n} closed", pb_kn=1e10, pb_ks=1e9, floor=floor,
         floor_on=1, fy_top=-RING_LOAD, top_first=n + 1, top_last=2 * n, alpha=0.3, dt=2e-6, steps=40000,
         every=2000, leak=1)
@@ -324,7 +339,7 @@ def test_two_rings_pressed_together_do_not_interpenetrate(tmp_path, ranks, segme
 # ---------------------------------------------------------------------------
 # Restart: the tangential history of the segment contacts
 
-def test_restart_continues_the_sliding_contact_exactly(tmp_path):
+def test_restart_continues_the_sliding_contact_exactly(tmp_path, engine):
     """3000 steps, restart, 3000 steps equals 6000 uninterrupted ones (a disk
     rolling over node 6 with sticking friction: the histories of the capsules and
     of the node terms carry the tangential force).  The first half runs at 2
@@ -335,14 +350,15 @@ def test_restart_continues_the_sliding_contact_exactly(tmp_path):
     for d in ("full", "half", "c1", "c2", "other"):
         (tmp_path / d).mkdir()
         slide_scene(tmp_path / d, x0=-1e-4)
-    run("bag_chain_segments_disk.in", tmp_path / "full", np=1, **{**v, "steps": 6000})
-    run("bag_chain_segments_disk.in", tmp_path / "half", np=2, **{**v, "steps": 3000, "write_restart": 1})
+    run("bag_chain_segments_disk.in", tmp_path / "full", np=1, engine=engine, **{**v, "steps": 6000})
+    run("bag_chain_segments_disk.in", tmp_path / "half", np=2, engine=engine, **{**v, "steps": 3000, "write_restart": 1})
     (_, full), = frames(tmp_path / "full", "final.dump")
     law = dict(nbag=11, kt=9.9e5, mu=SLIDE_MU, gn=0, fx=2.0, fy=-SLIDE_N, steps=3000, rebuild=100)
     for d, np_, fixid in (("c1", 1, "bag"), ("c2", 2, "bag"), ("other", 1, "bag")):
         (tmp_path / d / "disk.restart").symlink_to(tmp_path / "half" / "disk.restart")
         assert_split(tmp_path / "half", 2)
-        run("bag_chain_segments_disk_restart.in", tmp_path / d, np=np_, fixid=fixid, fresh=int(d == "other"), **law)
+        run("bag_chain_segments_disk_restart.in", tmp_path / d, np=np_, engine=engine, fixid=fixid,
+            fresh=int(d == "other"), **law)
         (_, cont), = frames(tmp_path / d, "final.dump")
         assert full["x"][11] > 0 and cont["x"][11] > 0
         dx = max(np.abs(cont[c] - full[c]).max() for c in ("x", "y"))
@@ -358,7 +374,7 @@ def test_restart_continues_the_sliding_contact_exactly(tmp_path):
 # Critical time step
 
 @pytest.mark.parametrize("segments", [0, 1])
-def test_critical_timestep_includes_the_segment_springs(tmp_path, segments):
+def test_critical_timestep_includes_the_segment_springs(tmp_path, engine, segments):
     """A disk (r = 3 mm) on the middle of a 10 mm bond between two very heavy bag
     particles, segment stiffness 9.9e8 N/m: fix timestep/critical's limit is the
     disk's own spring, 2 sqrt(m / k), with segments; without them nothing touches
@@ -367,7 +383,8 @@ def test_critical_timestep_includes_the_segment_springs(tmp_path, segments):
     x = np.array([[-0.005, 0.0], [0.005, 0.0], [-0.001, RB + rp - 1e-6]])
     write_data(tmp_path / "disk.data", x, [2 * RB, 2 * RB, 2 * rp], [1e9, 1e9, RHO_S], BOX, types=[1, 1, 2],
                ntypes=2)
-    res = run("bag_chain_segments_disk.in", tmp_path, np=1, kn=kn, dtc=1, steps=10, every=10, segments=segments,
+    res = run("bag_chain_segments_disk.in", tmp_path, np=1, engine=engine, kn=kn, dtc=1, steps=10, every=10,
+              segments=segments, rho_bag=1e9,
               dt=1e-7)
     dtc = last_thermo(tmp_path)["dtc"][-1]
     exact = 2 * math.sqrt(disk_mass(rp) / kn)
@@ -382,10 +399,20 @@ def test_critical_timestep_includes_the_segment_springs(tmp_path, segments):
 # ---------------------------------------------------------------------------
 # Errors
 
+# where the engines' pair styles differ, the message names each one's own
+KN_WHERE = {"liggghts": "fix property/global kn", "lammps": "pair_coeff 1 2: hooke kn"}
+NEED_PAIR = {"liggghts": "needs pair_style gran model hooke/stiffness tangential history (the rule at the nodes "
+                         "accounts for the pair contacts of the bag particles), no pair style",
+             "lammps": "needs pair_style granular with, per type pair, hooke, tangential linear_history and damping "
+                       "mass_velocity (the rule at the nodes accounts for the pair contacts of the bag particles), no "
+                       "pair style"}
+GHOST_COMMAND = {"liggghts": "communicate single cutoff ", "lammps": "comm_modify cutoff "}
+
+
 @pytest.mark.parametrize("args,message", [
-    ("segments type 2 kn 1e7", P + "type 2 has kn 1e+07, the pair contacts of types 1-2 have 9.9e+06 (fix "
-     "property/global kn): the segments need the pair contacts' law, since the rule at the nodes subtracts the pair "
-     "contacts of the bag particles"),
+    ("segments type 2 kn 1e7", P + "type 2 has kn 1e+07, the pair contacts of types 1-2 have 9.9e+06 ({kn_where}): "
+     "the segments need the pair contacts' law, since the rule at the nodes subtracts the pair contacts of the bag "
+     "particles"),
     ("segments type 2 kn 9.9e6 mu 0.3", P + "type 2 has mu 0.3, the pair contacts of types 1-2 have 0"),
     ("segments type 3 kn 1e7", P + "'type' needs an atom type in 1..2, got '3'"),
     ("segments kn 1e7", P + "expected 'type T' before 'kn'"),
@@ -398,48 +425,95 @@ def test_critical_timestep_includes_the_segment_springs(tmp_path, segments):
     ("segments type 2 kn 9.9e6 strength 1e6 1e6", "ERROR: Fix bag/chain bag: keyword 'segments' needs unbreakable "
      "bonds (a broken bond's segment would stay): drop 'strength'"),
 ])
-def test_error_messages(tmp_path, args, message):
-    res = run("bag_chain_segments_errors.in", tmp_path, check=False, timeout=60,
+def test_error_messages(tmp_path, engine, args, message):
+    res = run("bag_chain_segments_errors.in", tmp_path, engine=engine, check=False, timeout=60,
               args=f"1e8 1e7 chain ids 1 2 open {args}")
-    assert error_message(res).startswith(message), error_message(res)
+    expected = message.format(kn_where=KN_WHERE[engine])
+    assert error_message(res).startswith(expected), error_message(res)
 
 
 @pytest.mark.parametrize("variables,message", [
-    ({"pair": 0}, P + "needs pair_style gran model hooke/stiffness tangential history (the rule at the nodes "
-     "accounts for the pair contacts of the bag particles), no pair style"),
+    ({"pair": 0}, P + "{need_pair}"),
     ({"boundary": "p f p"}, "ERROR: Fix bag/chain bag: keyword 'segments' does not support periodic boundaries in x "
      "or y"),
     ({"extra": "fix x bag bag/chain/segments bag type 2 kn 9.9e6"}, "ERROR: Fix bag/chain/segments is created by fix "
      "bag/chain's keyword 'segments'; do not define it directly"),
-    ({"extra": "fix eb all energy/balance"}, P + "fix energy/balance eb does not count the segment contacts' energy or "
-     "dissipation, so its balance would be wrong; use one of them (the segment terms' elastic energy is "
-     "f_bag_segments[4])"),
 ])
-def test_setup_errors(tmp_path, variables, message):
-    res = run("bag_chain_segments_errors.in", tmp_path, check=False, timeout=60, **variables)
-    assert error_message(res).startswith(message), error_message(res)
+def test_setup_errors(tmp_path, engine, variables, message):
+    res = run("bag_chain_segments_errors.in", tmp_path, engine=engine, check=False, timeout=60, **variables)
+    assert error_message(res).startswith(message.format(need_pair=NEED_PAIR[engine])), error_message(res)
 
 
-def test_error_when_a_bond_outgrows_the_ghost_cutoff(tmp_path, ranks):
+@pytest.mark.parametrize("redefine", [0, 1])
+def test_the_segment_contacts_go_with_their_bag(tmp_path, engine, redefine):
+    """The companion fix bag/chain/segments lives as long as its fix bag/chain
+    (LIGGGHTS deletes it in pre_delete, LAMMPS in the bag's destructor): after
+    'unfix bag' its output f_bag_segments is gone; a bag redefined under the same
+    ID has one again, which counts the disk's one contact, at 2 ranks."""
+    then = "fix bag bag bag/chain " + SEG_LAW if redefine else "unfix bag"
+    res = run("bag_chain_segments_errors.in", tmp_path, np=2, engine=engine, check=False, timeout=60, steps=100,
+              extra=f'if "1 > 0" then "{then}" "variable nseg equal f_bag_segments[1]" '
+                    '"thermo_style custom step v_nseg"')
+    if redefine:
+        assert res.returncode == 0, res.output[-2000:]
+        assert list(thermo_blocks(tmp_path)[0]["nseg"]) == [1.0, 1.0]
+    else:  # the variable names a fix that no longer exists (LIGGGHTS does not say which)
+        expected = {"liggghts": "ERROR: Invalid fix ID in variable formula",
+                    "lammps": "ERROR: Variable nseg: Invalid fix ID 'bag_segments' in variable formula"}[engine]
+        assert error_message(res).startswith(expected), error_message(res)
+
+
+def test_setup_error_with_energy_balance(tmp_path):
+    """LIGGGHTS only: fix energy/balance is not in the LAMMPS build."""
+    res = run("bag_chain_segments_errors.in", tmp_path, check=False, timeout=60, extra="fix eb all energy/balance")
+    assert error_message(res).startswith(
+        P + "fix energy/balance eb does not count the segment contacts' energy or dissipation, so its balance would "
+        "be wrong; use one of them (the segment terms' elastic energy is f_bag_segments[4])"), error_message(res)
+
+
+SEG_LAW = "1e8 1e7 chain ids 1 2 open segments type 2 kn 9.9e6"
+LAMMPS_PAIR = "pair_coeff 1 2 hooke 9.9e6 {gn} tangential linear_history {kt} {xgt} 0"
+
+
+@pytest.mark.parametrize("segment_law,pair_coeff,message", [
+    ("gamman 10", LAMMPS_PAIR.format(gn=10, kt=0, xgt=0) + " damping velocity",
+     "the pair contacts of types 1-2 have 'damping velocity'; the segments need 'damping mass_velocity' (the dashpot "
+     "per effective mass, their gamman)"),
+    ("", LAMMPS_PAIR.format(gn=0, kt=0, xgt=0) + " damping mass_velocity limit_damping",
+     "the pair contacts of types 1-2 have 'limit_damping', which it does not support"),
+    ("", LAMMPS_PAIR.format(gn=0, kt=0, xgt=0) + " damping mass_velocity rolling sds 1e5 0 0.1",
+     "supports no rolling and no twisting model in the pair style"),
+    ("gamman 10 gammat 5", LAMMPS_PAIR.format(gn=10, kt=0, xgt=0.5) + " damping mass_velocity",
+     "type 2 has a tangential dashpot without a tangential spring (kt 0), which LAMMPS' linear_history does not "
+     "define (the Coulomb limit divides by kt)"),
+])
+@pytest.mark.skipif(not engine_available("lammps"), reason="LAMMPS driver not built")
+def test_lammps_pair_law_errors(tmp_path, segment_law, pair_coeff, message):
+    """LAMMPS' pair granular has models the segments cannot replicate: refused by name."""
+    res = run("bag_chain_segments_errors.in", tmp_path, engine="lammps", check=False, timeout=60,
+              args=f"{SEG_LAW} {segment_law}", extra=pair_coeff)
+    assert error_message(res).startswith(P + message), error_message(res)
+
+
+def test_error_when_a_bond_outgrows_the_ghost_cutoff(tmp_path, engine, ranks):
     """The two bag particles fly apart (bonds of no stiffness): the cutoff the
     fix asked for (room for the bond to double) runs out, the run stops naming
     the bond and the cutoff to set, at 1 and 2 ranks."""
-    res = run("bag_chain_segments_errors.in", tmp_path, np=ranks, check=False, timeout=60,
-              args="1e-3 0 chain ids 1 2 open segments type 2 kn 9.9e6", v_apart=10, steps=10000,
-              comm="communicate single vel yes")
+    res = run("bag_chain_segments_errors.in", tmp_path, np=ranks, engine=engine, check=False, timeout=60,
+              args="1e-3 0 chain ids 1 2 open segments type 2 kn 9.9e6", v_apart=10, steps=10000, ghost_cutoff=0)
     msg = error_message(res)
     assert msg.startswith(P + "bond 1 of chain 1 (atoms 1-2): a particle of radius 0.003 touching it can be "), msg
-    assert "so a rank may miss the contact; raise the cutoff with 'communicate single cutoff " in msg
+    assert f"so a rank may miss the contact; raise the cutoff with '{GHOST_COMMAND[engine]}" in msg
 
 
 # ---------------------------------------------------------------------------
 # The example deck (decks/segments_demo): a coarse bag whose gaps are wider
 # than the soil leaks without segments and holds with them.
 @pytest.mark.parametrize("segments", [0, 1])
-def test_the_example_deck_leaks_without_segments_and_holds_with_them(tmp_path, segments):
+def test_the_example_deck_leaks_without_segments_and_holds_with_them(tmp_path, engine, segments):
     from soilbag.io.readers import read_table
     from soilbag.io.runner import ROOT, run_deck
-    run_deck(ROOT / "decks" / "segments_demo" / "in.segments_demo", tmp_path, np=2,
+    run_deck(ROOT / "decks" / "segments_demo" / "in.segments_demo", tmp_path, np=2, engine=engine,
              variables={"out": tmp_path, "libdir": ROOT / "decks" / "lib", "segments": segments})
     t = read_table(tmp_path / "segments.txt")
     outside, contacts = t["outside[-]"], t["contacts[-]"]

@@ -3,7 +3,10 @@
 // linear law, the nearest hull point by brute-force minimisation, the lever
 // rule and momentum balance, the contact of an infinite capsule for a straight
 // chain, forces as the gradient of the potential, continuity over the nodes of
-// a bent chain, and the critical-time-step bound against the exact eigenvalue.
+// a bent chain, and the critical-time-step bound against the exact eigenvalue;
+// the LAMMPS arithmetic of the node replicas against hand values of pair
+// granular's linear_history rules (slip at the full radius, the spring turned at
+// its length, the Coulomb limit on spring plus dashpot).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -432,4 +435,116 @@ TEST(PointGrid, VisitsEveryPointNearASegment) {
   int calls = 0;
   empty.visit_near_segment(0, 0, 1, 1, 1, [&](int) { ++calls; });
   EXPECT_EQ(calls, 0);
+}
+
+// LAMMPS' arithmetic (law.arithmetic = kLammps: the node terms replicate pair
+// granular's contacts), against hand values of LAMMPS' linear_history rules.
+namespace {
+GranularLaw lammps_law(double kn, double kt, double mu, double gamman = 0.0, double x_gammat = 0.0) {
+  GranularLaw law;
+  law.kn = kn, law.kt = kt, law.mu = mu, law.gamman = gamman;
+  law.x_gammat = x_gammat, law.gammat = x_gammat * gamman;
+  law.arithmetic = Arithmetic::kLammps;
+  return law;
+}
+}  // namespace
+
+TEST(DiskContactLammps, RollingSlipAtTheFullRadiusTorqueAtTheContactPoint) {
+  // i spins at w on j below it (n = +y): the spring grows by (v + r_i w) dt in
+  // LAMMPS, by (v + (r_i - delta/2) w) dt in LIGGGHTS; both apply the torque
+  // at r - delta/2
+  const double delta = 2e-6, dt = 1e-6, r1 = 0.004, r2 = 0.0025, v = 0.01, w = 3.0;
+  const Disk2D i = disk(0, r1 + r2 - delta, r1, 0.03, v, 0.0, w), j = disk(0, 0, r2, 0.01);
+  GranularLaw lmp = lammps_law(1e7, 2e6, 0.3), lig = lmp;
+  lig.arithmetic = Arithmetic::kLiggghts;
+  double sl[2] = {0, 0}, sg[2] = {0, 0};
+  DiskContact2D cl, cg;
+  ASSERT_TRUE(disk_contact_2d(lmp, i, j, dt, true, sl, cl));
+  ASSERT_TRUE(disk_contact_2d(lig, i, j, dt, true, sg, cg));
+  EXPECT_NEAR(sl[0], (v + r1 * w) * dt, 1e-22);
+  EXPECT_NEAR(sg[0], (v + (r1 - 0.5 * delta) * w) * dt, 1e-22);
+  EXPECT_NEAR(cl.fx, -lmp.kt * (v + r1 * w) * dt, 1e-13);
+  EXPECT_NEAR(cl.ti, (r1 - 0.5 * delta) * cl.fx, 1e-16);
+  EXPECT_NEAR(cl.tj, (r2 - 0.5 * delta) * cl.fx, 1e-16);
+  EXPECT_NEAR(cl.fy, lmp.kn * delta, 1e-9);
+}
+
+TEST(DiskContactLammps, SpringTurnedAtItsLengthThenIncremented) {
+  // a spring with a normal part (the pair rotated): LAMMPS turns it onto the
+  // tangent plane at its old length, then adds v dt; LIGGGHTS adds, then
+  // projects (shortens)
+  const double delta = 2e-6, dt = 1e-6, r1 = 0.004, r2 = 0.0025;
+  const Disk2D i = disk(0, r1 + r2 - delta, r1, 0.03), j = disk(0, 0, r2, 0.01);  // at rest, n = +y
+  GranularLaw lmp = lammps_law(1e7, 2e6, 0.3), lig = lmp;
+  lig.arithmetic = Arithmetic::kLiggghts;
+  const double h0[2] = {3e-7, 4e-7};  // length 5e-7, normal part 4e-7
+  double sl[2] = {h0[0], h0[1]}, sg[2] = {h0[0], h0[1]};
+  DiskContact2D c;
+  ASSERT_TRUE(disk_contact_2d(lmp, i, j, dt, true, sl, c));
+  EXPECT_NEAR(sl[0], 5e-7, 1e-21);
+  EXPECT_NEAR(sl[1], 0.0, 1e-21);
+  ASSERT_TRUE(disk_contact_2d(lig, i, j, dt, true, sg, c));
+  EXPECT_NEAR(sg[0], 3e-7, 1e-21);
+  EXPECT_NEAR(sg[1], 0.0, 1e-21);
+  // a normal part below 1e-10 of the Coulomb limit over kt: LAMMPS leaves it
+  const double tiny = 1e-11 * lmp.mu * lmp.kn * delta / lmp.kt;
+  double st[2] = {3e-7, tiny};
+  ASSERT_TRUE(disk_contact_2d(lmp, i, j, dt, true, st, c));
+  EXPECT_EQ(st[0], 3e-7);
+  EXPECT_EQ(st[1], tiny);
+}
+
+TEST(DiskContactLammps, CoulombLimitOnSpringPlusDashpot) {
+  // sliding: |F_t| = mu |F_n| with the dashpot inside the limit, and the spring
+  // reset to -(F_crit t + c_t v_t) / k_t (LAMMPS); without sliding the dashpot adds
+  const double delta = 2e-6, dt = 1e-6, r1 = 0.004, r2 = 0.0025, m1 = 0.03, m2 = 0.01, meff = m1 * m2 / (m1 + m2);
+  const double v = 0.05;
+  GranularLaw law = lammps_law(1e7, 2e6, 0.3, 40.0, 0.5);
+  const Disk2D i = disk(0, r1 + r2 - delta, r1, m1, v, 0.0), j = disk(0, 0, r2, m2);
+  const double fn = law.kn * delta, ct = 0.5 * 40.0 * meff;
+  double sh[2] = {0, 0};
+  DiskContact2D c;
+  ASSERT_TRUE(disk_contact_2d(law, i, j, dt, true, sh, c));
+  EXPECT_FALSE(c.sliding);
+  EXPECT_NEAR(c.fx, -law.kt * v * dt - ct * v, 1e-12);
+  for (int k = 0; k < 400; ++k) disk_contact_2d(law, i, j, dt, true, sh, c);
+  EXPECT_TRUE(c.sliding);
+  EXPECT_NEAR(c.fx, -law.mu * fn, 1e-12);
+  EXPECT_NEAR(sh[0], (law.mu * fn - ct * v) / law.kt, 1e-18);
+}
+
+TEST(SegmentContactLammps, MomentumBalanceAndStraightChainOverTheNodes) {
+  GranularLaw law = lammps_law(1e7, 1e6, 0.4, 30, 1.0 / 3.0);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int touched = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Disk2D a = disk(0, 0, kRb, kMb, 0.01 * u(rng), 0.01 * u(rng), 5 * u(rng));
+    const Disk2D b = disk(0.007 + 0.002 * u(rng), 0.002 * u(rng), kRb * (1 + 0.2 * u(rng)), kMb, 0.01 * u(rng),
+                          0.01 * u(rng), 5 * u(rng));
+    const Disk2D p = disk(0.0035 + 0.006 * u(rng), 0.0055 + 0.0005 * u(rng), 0.003, 0.02, 0.05 * u(rng),
+                          0.05 * u(rng), 10 * u(rng));
+    double hist[kSegmentHistory] = {1e-7 * u(rng), 1e-7 * u(rng), 0, 0, 0, 0};
+    SegmentContact2D c;
+    if (!segment_contact_2d(law, p, a, b, 1.0, 1e-6, true, hist, c)) continue;
+    ++touched;
+    const double f = std::hypot(c.fcap[0], c.fcap[1]) + std::hypot(c.fna[0], c.fna[1]) +
+                     std::hypot(c.fnb[0], c.fnb[1]);
+    EXPECT_NEAR(c.fp[0] + c.fa[0] + c.fb[0], 0.0, 1e-14 * f);
+    EXPECT_NEAR(c.fp[1] + c.fa[1] + c.fb[1], 0.0, 1e-14 * f);
+    const double lz = p.x * c.fp[1] - p.y * c.fp[0] + a.x * c.fa[1] - a.y * c.fa[0] + b.x * c.fb[1] - b.y * c.fb[0] +
+                      c.tp + c.ta + c.tb;
+    const double scale = f * 0.02 + std::fabs(c.tp) + std::fabs(c.ta) + std::fabs(c.tb);
+    EXPECT_NEAR(lz, 0.0, 1e-13 * scale) << trial;
+  }
+  EXPECT_GT(touched, 100);
+  // the normal law is the engines' common one: a straight chain acts as one capsule
+  GranularLaw elastic = lammps_law(9.9e6, 0.0, 0.0);
+  const std::vector<Disk2D> nodes = straight_chain(8, 0.0084, kRb, kMb);
+  const double rp = 0.002, delta = 4e-6, h = rp + kRb - delta;
+  for (int k = 0; k <= 200; ++k) {
+    const ChainSum s = chain_sum(elastic, disk(2 * 0.0084 + k * 3 * 0.0084 / 200, h, rp, 0.02), nodes, false);
+    EXPECT_NEAR(s.fp[1], elastic.kn * delta, 1e-9 * elastic.kn * delta);
+    EXPECT_NEAR(s.fp[0], 0.0, 1e-9 * elastic.kn * delta);
+  }
 }
