@@ -127,6 +127,28 @@ def test_snapshots_figures_and_report(paper_run, tmp_path):
     assert engine_name(engine).split()[0] == {"liggghts": "LIGGGHTS", "lammps": "LAMMPS"}[engine]
 
 
+def test_the_paper_deck_with_segment_contacts(paper_run, tmp_path):
+    """The same prepared sample tested again with segments 1 (the leak-proof bag,
+    fix bag/chain keyword 'segments'), in each engine at 1 and 2 ranks: the run
+    holds the same quasi-static balance at the holds and carries the program's
+    peak, and no soil leaves the bag.  (That the contacts act is shown by the
+    scenes of test_bag_chain_segments.py and its example deck, in both engines.)"""
+    folder, ranks, engine = paper_run
+    run_deck(ROOT / "decks/soilbag_cyclic/in.soilbag_cyclic", tmp_path, np=ranks, timeout=900, engine=engine,
+             variables={"libdir": ROOT / "decks/lib", "out": tmp_path, "scenedir": folder, **TEST, "segments": 1})
+    run = an.Run.load(tmp_path)
+    d = run.data
+    for mask in (run.phase == 1, run.phase == 3):
+        i = np.nonzero(mask)[0][-5:]
+        assert d["F_floor[N/m]"][i].mean() == pytest.approx(d["F_top[N/m]"][i].mean(), rel=0.03)
+    (m,) = an.cycles(run)
+    assert m.stress_peak == pytest.approx(6000 / 0.2, rel=0.02)
+    assert m.strain_peak > m.strain_start + 0.01
+    assert d["outside[-]"].max() == 0
+    (m0,) = an.cycles(an.Run.load(folder))
+    print(f"{engine} np{ranks}: strain at the peak {m.strain_peak:.4f} with segments, {m0.strain_peak:.4f} without")
+
+
 def _bonds(folder: Path) -> int:
     """Bonds of the closed chain: the bag particles (type 1) in the data file."""
     lines = (folder / "bag.data").read_text().split("Atoms")[1].strip().splitlines()
