@@ -160,10 +160,13 @@ TEST(SegmentContact, LeverRuleOverlapAndBalanceAtParameterT) {
   }
 }
 
-TEST(SegmentContact, MomentumAndAngularMomentumBalanceWithFriction) {
-  GranularLaw law;
-  law.kn = 1e7, law.kt = 1e6, law.mu = 0.4, law.gamman = 30, law.gammat = 10;
-  std::mt19937 rng(5);
+namespace {
+
+// 300 random (P, segment) configurations with friction, dashpots, spins and a
+// stored spring: forces sum to zero, and so do moments plus torques; returns how
+// many touched.
+int check_balance(const GranularLaw &law, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
   int touched = 0;
   for (int trial = 0; trial < 300; ++trial) {
@@ -186,7 +189,15 @@ TEST(SegmentContact, MomentumAndAngularMomentumBalanceWithFriction) {
     const double scale = f * 0.02 + std::fabs(c.tp) + std::fabs(c.ta) + std::fabs(c.tb);  // |x| < 0.02 m
     EXPECT_NEAR(lz, 0.0, 1e-13 * scale) << trial;
   }
-  EXPECT_GT(touched, 100);
+  return touched;
+}
+
+}  // namespace
+
+TEST(SegmentContact, MomentumAndAngularMomentumBalanceWithFriction) {
+  GranularLaw law;
+  law.kn = 1e7, law.kt = 1e6, law.mu = 0.4, law.gamman = 30, law.gammat = 10;
+  EXPECT_GT(check_balance(law, 5), 100);
 }
 
 TEST(SegmentContact, StraightChainActsAsOneInfiniteCapsuleOverTheNodes) {
@@ -514,30 +525,7 @@ TEST(DiskContactLammps, CoulombLimitOnSpringPlusDashpot) {
 }
 
 TEST(SegmentContactLammps, MomentumBalanceAndStraightChainOverTheNodes) {
-  GranularLaw law = lammps_law(1e7, 1e6, 0.4, 30, 1.0 / 3.0);
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1, 1);
-  int touched = 0;
-  for (int trial = 0; trial < 300; ++trial) {
-    const Disk2D a = disk(0, 0, kRb, kMb, 0.01 * u(rng), 0.01 * u(rng), 5 * u(rng));
-    const Disk2D b = disk(0.007 + 0.002 * u(rng), 0.002 * u(rng), kRb * (1 + 0.2 * u(rng)), kMb, 0.01 * u(rng),
-                          0.01 * u(rng), 5 * u(rng));
-    const Disk2D p = disk(0.0035 + 0.006 * u(rng), 0.0055 + 0.0005 * u(rng), 0.003, 0.02, 0.05 * u(rng),
-                          0.05 * u(rng), 10 * u(rng));
-    double hist[kSegmentHistory] = {1e-7 * u(rng), 1e-7 * u(rng), 0, 0, 0, 0};
-    SegmentContact2D c;
-    if (!segment_contact_2d(law, p, a, b, 1.0, 1e-6, true, hist, c)) continue;
-    ++touched;
-    const double f = std::hypot(c.fcap[0], c.fcap[1]) + std::hypot(c.fna[0], c.fna[1]) +
-                     std::hypot(c.fnb[0], c.fnb[1]);
-    EXPECT_NEAR(c.fp[0] + c.fa[0] + c.fb[0], 0.0, 1e-14 * f);
-    EXPECT_NEAR(c.fp[1] + c.fa[1] + c.fb[1], 0.0, 1e-14 * f);
-    const double lz = p.x * c.fp[1] - p.y * c.fp[0] + a.x * c.fa[1] - a.y * c.fa[0] + b.x * c.fb[1] - b.y * c.fb[0] +
-                      c.tp + c.ta + c.tb;
-    const double scale = f * 0.02 + std::fabs(c.tp) + std::fabs(c.ta) + std::fabs(c.tb);
-    EXPECT_NEAR(lz, 0.0, 1e-13 * scale) << trial;
-  }
-  EXPECT_GT(touched, 100);
+  EXPECT_GT(check_balance(lammps_law(1e7, 1e6, 0.4, 30, 1.0 / 3.0), 7), 100);
   // the normal law is the engines' common one: a straight chain acts as one capsule
   GranularLaw elastic = lammps_law(9.9e6, 0.0, 0.0);
   const std::vector<Disk2D> nodes = straight_chain(8, 0.0084, kRb, kMb);
