@@ -12,6 +12,8 @@
    w (R - delta/2) in LIGGGHTS (the contact point) and w R in LAMMPS 29 Sep 2021 (the
    disk's surface), while both apply the torque at R - delta/2.  At the paper test's
    overlaps (delta/R ~ 1e-4) that is a 5e-5 difference of the rolling part of the slip.
+   Both cap the tangential force at mu times the whole normal force, spring plus dashpot
+   (the rule the segment contacts' replicas of the pair contacts follow in each engine).
 """
 from __future__ import annotations
 
@@ -113,6 +115,29 @@ def test_contact_probe_slide_and_turn_against_the_closed_form(tmp_path, engine):
     assert fy == pytest.approx(KT * w * arm * DT * 5, rel=1e-6)
     assert d["tz1[N*m]"][last][0] == pytest.approx(-fy * (R - DELTA / 2), rel=1e-6)
     assert d["tz2[N*m]"][last][0] == pytest.approx(-fy * (R - DELTA / 2), rel=1e-6)
+
+
+def test_the_coulomb_limit_is_mu_times_the_spring_plus_the_dashpot(tmp_path, engine):
+    """Disk 1 pressed into disk 2 at 0.5 m/s while sliding past it at 1 m/s, a
+    normal dashpot (gn = 2000 1/s) and mu = 1e-4: the contact slides from the
+    first step, and its tangential force (torque / (R - delta/2)) is
+    mu (kn delta - gn m_eff v_n) in both engines, 16 % above mu kn delta."""
+    if not engine_available(engine):
+        pytest.skip(f"{engine} driver not built")
+    kn, gn, mu, vx, vy = 1e6, 2000.0, 1e-4, -0.5, 1.0
+    run("contact_probe.in", tmp_path, engine=engine, vx1=vx, vy1=vy, gn=gn, mu=mu, steps=3)
+    d = read_table(tmp_path / "probe.txt")
+    meff = 0.5 * np.pi * R * R * 1000.0           # two equal disks of 1000 kg/m^3 (2D mass)
+    for k in (1, 2, 3):
+        row = d["step[-]"] == k
+        p = np.array([2 * R - DELTA + vx * DT * k, vy * DT * k])  # disk 1 (fix move), disk 2 at the origin
+        r = np.hypot(*p)
+        delta, n = 2 * R - r, p / r
+        vn = vx * n[0] + vy * n[1]
+        limit = mu * (kn * delta - gn * meff * vn)
+        ft = abs(d["tz1[N*m]"][row][0]) / (R - delta / 2)
+        assert ft == pytest.approx(limit, rel=1e-9), (k, ft, limit, mu * kn * delta)
+        assert ft > 1.1 * mu * kn * delta
 
 
 def test_the_threshold_deck_runs_in_lammps_and_its_servo_holds_the_preload(tmp_path):
