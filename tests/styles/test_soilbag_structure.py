@@ -197,6 +197,24 @@ def test_lammps_balances_the_structure_and_refuses_per_fix_timing(structure):
     assert res.returncode != 0 and res.errors()[0].startswith("ERROR: soilbag_structure: timing = 1 needs LIGGGHTS")
 
 
+def test_the_structure_with_segment_contacts_in_either_engine(structure, engine):
+    """segments 1 (bag on bag through the segments, half weight each; soil against its own
+    bag's membrane), settled at 2 ranks in each engine: the floor carries the weight (to 1 %,
+    as without segments), the settling criterion is met, and no soil leaves its bag."""
+    base, wall = structure
+    out = base / f"segments_{engine}"
+    run_deck(DECK, out, np=2, timeout=600, engine=engine,
+             variables={"libdir": ROOT / "decks/lib", "out": out, "scenedir": wall, **SETTLE,
+                        "segments": 1, "dump_final": 0})
+    d = read_table(out / "structure.txt")
+    F, W = d["F_floor[N/m]"][-1], d["W[N/m]"][-1]
+    print(f"{engine} with segments: floor {F:.2f} N/m, weight {W:.2f} N/m, force ratio "
+          f"{d['force_ratio[-]'][-1]:.2e} after {d['step[-]'][-1]:.0f} steps")
+    assert W > 0 and abs(F / W - 1) < 0.01
+    assert d["force_ratio[-]"][-1] < SETTLE["tol"]
+    assert np.all(d["outside[-]"] == 0)
+
+
 def test_a_run_without_a_record_is_post_processed_from_its_scene_note(structure, tmp_path):
     """A batch job runs the driver itself (srun, no python3 -m soilbag deck, so no run record)
     with the scene elsewhere: the deck's scene_used.txt (the run's working directory and
