@@ -199,6 +199,7 @@ void FixBagChainSegments::parse_law(int iarg, int narg, char **arg) {
     elastic_[t] = !(law_[t].kt > 0.0) && !(law_[t].gammat > 0.0) && !(law_[t].gamman > 0.0);
   }
   if (!any) fail("needs at least one 'type T kn value'");
+  given_ = law_;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -306,6 +307,7 @@ void FixBagChainSegments::check_pair_law() {
     return "pair_coeff " + std::to_string(std::min(c, t)) + " " + std::to_string(std::max(c, t)) + ": " + coeff[k];
   };
 #endif
+  law_ = given_;  // every check against the keyword's values, however often init runs
 #if SOILBAG_ENGINE_LAMMPS
   bool first = true;  // the first chain type's pair law is the segments' (the others equal it to 1e-12)
 #endif
@@ -313,7 +315,7 @@ void FixBagChainSegments::check_pair_law() {
     if (!all[c]) continue;
     for (int t = 1; t <= nt; ++t) {
       if (!touches_[t]) continue;
-      core::GranularLaw &law = law_[t];
+      const core::GranularLaw &law = given_[t];
       for (int k = 0; k < 5; ++k) {
         const double pair = pair_value(k, c, t);
         const double mine_v = k == 0 ? law.kn : k == 1 ? law.kt : k == 2 ? law.mu : k == 3 ? law.gamman : law.gammat;
@@ -333,9 +335,9 @@ void FixBagChainSegments::check_pair_law() {
       if (e.gt > 0.0 && !(e.kt > 0.0))
         fail("type " + std::to_string(t) + " has a tangential dashpot without a tangential spring (kt 0), which "
              "LAMMPS' linear_history does not define (the Coulomb limit divides by kt)");
-      if (first) {  // the node terms replicate the pair's contacts: its coefficients, its arithmetic
-        law.kn = e.kn, law.kt = e.kt, law.mu = e.mu, law.gamman = e.gn, law.gammat = e.gt, law.x_gammat = e.x_gt;
-        law.arithmetic = core::Arithmetic::kLammps;
+      if (first) {  // the node terms replicate the pair's contacts: its coefficients (arithmetic: below)
+        core::GranularLaw &use = law_[t];
+        use.kn = e.kn, use.kt = e.kt, use.mu = e.mu, use.gamman = e.gn, use.gammat = e.gt, use.x_gammat = e.x_gt;
       }
 #endif
     }

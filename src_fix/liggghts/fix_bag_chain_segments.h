@@ -98,7 +98,9 @@ class FixBagChainSegments : public Fix, public soilbag::InteractionSource, publi
 
   FixBagChain *owner_;
   std::string owner_id_;
-  std::vector<soilbag::core::GranularLaw> law_;  // by atom type
+  std::vector<soilbag::core::GranularLaw> given_;  // by atom type: the keyword's law
+  std::vector<soilbag::core::GranularLaw> law_;    // by atom type: the law computed (LAMMPS: the pair's
+                                                   // coefficients and arithmetic, set by check_pair_law)
   std::vector<char> touches_;                    // by atom type
   std::vector<char> elastic_;                    // by atom type: kt = gammat = gamman = 0 (the fast kernel)
   bool history_;                                 // some law has a tangential spring
